@@ -1,0 +1,55 @@
+"""The protocol every model offers the engine and the analysis code.
+
+A model is a :class:`Model`: three compiled functions for the engine
+(:mod:`frontal.engine` documents their contract) plus a few Python helpers.
+A new model is a new file that builds one of these; nothing that calls
+models changes.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+
+@dataclass(frozen=True)
+class Model:
+    """A hybrid frontal-plane model.
+
+    Attributes
+    ----------
+    name : str
+        ``"fixed_hip"``, ``"fixed_ankle"`` or ``"extended"``.
+    rhs, guards, reset : numba functions
+        The engine contract (see :mod:`frontal.engine`).
+    variant : int
+        Member of a model family, stored in the packed parameters.
+    state_names : tuple of str
+        Names of the state entries in single support (the section state).
+    section_dim : int
+        Length of the Poincare-section state.
+    initial_state : callable
+        ``initial_state(params, omega, p) -> y`` a rough section state.
+    kinematics : callable
+        ``kinematics(y, phase, p) -> (torso_x, torso_y, foot_x, foot_y)`` in the
+        canonical frame (stance foot at the origin, swing leg on the +x side).
+    default_gains : callable
+        ``default_gains(params, control) -> dict`` of engine gains; ``control``
+        is ``None`` (passive) or a dict of user gains.
+    energy : callable or None
+        ``energy(y, p) -> (kinetic, potential)`` in single support.
+    """
+
+    name: str
+    rhs: Callable
+    guards: Callable
+    reset: Callable
+    variant: int
+    state_names: tuple
+    section_dim: int
+    initial_state: Callable
+    kinematics: Callable
+    default_gains: Callable
+    energy: Callable | None = None
+    tilt_name: str = "theta"
+    description: str = ""
+    extra: dict = field(default_factory=dict)

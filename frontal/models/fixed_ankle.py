@@ -1,0 +1,23 @@
+"""Fixed-ankle model (paper Fig. 1b): stance leg vertical, the pelvis pivots on the stance hip."""
+from . import rigid
+from .base import Model
+
+
+def _gains(params, control):
+    """Passive by default; ``control={"kp": 300}`` adds the stance-hip PD (paper: 300 N m/rad)."""
+    if not control:
+        return {}
+    kp = float(control.get("kp", 300.0))
+    kd = control.get("kd")
+    kd = rigid.default_kd(params, rigid.FIXED_ANKLE, kp) if kd is None else float(kd)
+    return {"kp_stance": kp, "kd_stance": kd}
+
+
+MODEL = Model(
+    name="fixed_ankle", rhs=rigid.rhs, guards=rigid.guards, reset=rigid.reset,
+    variant=rigid.FIXED_ANKLE,
+    state_names=("l_st", "theta_h", "l_st_dot", "theta_h_dot", "l_sw"), section_dim=5,
+    initial_state=rigid.initial_state, kinematics=rigid.kinematics, default_gains=_gains,
+    energy=lambda y, p: rigid.energy(y[0], y[1], y[2], y[3], p), tilt_name="theta_h",
+    description="fixed ankle: stance leg vertical, pelvis rotates about the stance hip",
+)

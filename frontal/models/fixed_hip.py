@@ -1,0 +1,23 @@
+"""Fixed-hip model (paper Fig. 1a): hips locked at 90 deg, the body pivots on the stance ankle."""
+from . import rigid
+from .base import Model
+
+
+def _gains(params, control):
+    """Passive by default; ``control={"kp": 150}`` adds the stance-ankle PD (paper: 150 N m/rad)."""
+    if not control:
+        return {}
+    kp = float(control.get("kp", 150.0))
+    kd = control.get("kd")
+    kd = rigid.default_kd(params, rigid.FIXED_HIP, kp) if kd is None else float(kd)
+    return {"kp_stance": kp, "kd_stance": kd}
+
+
+MODEL = Model(
+    name="fixed_hip", rhs=rigid.rhs, guards=rigid.guards, reset=rigid.reset,
+    variant=rigid.FIXED_HIP,
+    state_names=("l_st", "theta_a", "l_st_dot", "theta_a_dot", "l_sw"), section_dim=5,
+    initial_state=rigid.initial_state, kinematics=rigid.kinematics, default_gains=_gains,
+    energy=lambda y, p: rigid.energy(y[0], y[1], y[2], y[3], p), tilt_name="theta_a",
+    description="fixed hip: stance leg, pelvis and torso one rigid body on the stance ankle",
+)

@@ -1,0 +1,369 @@
+"""Symmetric periodic orbits and their Poincare multipliers.
+
+Section (MODEL_NOTES): the clock time at which the swing leg is at mid-swing
+(phase s/2), in single support. The map is P = mirror o flow over T/2; the
+mirror is applied by the model's reset at the stance switch, so a fixed point
+of P is the symmetric period-one cycle.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import status as st
+from .engine import integrate
+from .layout import P_T, pack
+from .models import get_model
+from .params import ModelParams, check_omega
+
+DEFAULT_RTOL = 1e-10
+DEFAULT_ATOL = 1e-12
+MAX_STEPS = 200_000
+
+
+@dataclass
+class MapContext:
+    """Everything a Poincare-map evaluation needs (model, packed parameters, tolerances)."""
+
+    model: object
+    params: ModelParams
+    omega: float
+    p: np.ndarray
+    rtol: float = DEFAULT_RTOL
+    atol: float = DEFAULT_ATOL
+    nmaps: int = 0
+    nfev: int = 0
+
+    @classmethod
+    def build(cls, params, model, omega, control=None, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL):
+        model = get_model(model)
+        omega = check_omega(omega)
+        gains = model.default_gains(params, control)
+        p = pack(params, omega, gains, variant=model.variant)
+        return cls(model=model, params=params, omega=omega, p=p, rtol=rtol, atol=atol)
+
+    @property
+    def period(self) -> float:
+        return float(self.p[P_T])
+
+    @property
+    def psi0(self) -> float:
+        """Stance-clock offset at the section: the swing leg is at phase s/2."""
+        return self.params.swing_fraction / 2 + 0.5
+
+    def flow(self, x, t1=None, record=False, max_touchdowns=1):
+        m = self.model
+        t1 = 0.5 * self.period if t1 is None else t1
+        out = integrate(m.rhs, m.guards, m.reset, np.asarray(x, dtype=float), 0, self.psi0,
+                        self.p, 0.0, t1, self.rtol, self.atol, max_touchdowns, record,
+                        MAX_STEPS)
+        self.nfev += int(out[7])
+        return out
+
+    def __call__(self, x):
+        """P(x) and a status code (0 when the half stride is a walking step)."""
+        self.nmaps += 1
+        y, t, phase, psi, status, n_td, n_sw = self.flow(x)[:7]
+        if status == 0:
+            if n_td == 0:
+                status = st.NO_TOUCHDOWN
+            elif phase != 0 or n_sw == 0:
+                status = st.NO_LIFTOFF
+        return y, int(status)
+
+
+@dataclass
+class OrbitResult:
+    """A symmetric period-one cycle (or why there is none).
+
+    Attributes
+    ----------
+    model : str
+    omega : float
+        Stride frequency omega_s (rad/s).
+    state : ndarray
+        Section state (single support at mid-swing), named by ``state_names``.
+    residual : float
+        max |P(x) - x| at ``state``.
+    multipliers : ndarray
+        Eigenvalues of DP (complex), largest modulus first.
+    max_multiplier : float
+        Largest |multiplier|.
+    stable : bool
+        Walking cycle with ``max_multiplier < 1``.
+    status : int, reason : str
+        0 / "ok" when a walking cycle exists, otherwise why not.
+    durations : dict
+        Single-support and double-support time per step (s).
+    step_width : float
+        Distance between the feet (m).
+    """
+
+    model: str
+    omega: float
+    params: ModelParams
+    state: np.ndarray
+    state_names: tuple
+    residual: float
+    multipliers: np.ndarray
+    status: int
+    iterations: int = 0
+    nmaps: int = 0
+    method: str = "newton"
+    jacobian: np.ndarray | None = None
+    durations: dict = field(default_factory=dict)
+    step_width: float = float("nan")
+    control: dict | None = None
+
+    @property
+    def reason(self) -> str:
+        return st.reason(self.status)
+
+    @property
+    def exists(self) -> bool:
+        return self.status == st.OK
+
+    @property
+    def max_multiplier(self) -> float:
+        if self.multipliers is None or len(self.multipliers) == 0:
+            return float("nan")
+        return float(np.max(np.abs(self.multipliers)))
+
+    @property
+    def stable(self) -> bool:
+        return self.exists and self.max_multiplier < 1.0
+
+    @property
+    def frequency_hz(self) -> float:
+        return self.omega / (2 * math.pi)
+
+    @property
+    def crossing(self) -> str:
+        """Kind of the dominant multiplier: ``flip`` (real < 0), ``fold`` (real > 0), ``complex``."""
+        return multiplier_kind(self.multipliers)
+
+    def to_dict(self) -> dict:
+        d = {"model": self.model, "omega": self.omega, "status": self.status,
+             "reason": self.reason, "residual": self.residual,
+             "max_multiplier": self.max_multiplier, "stable": self.stable,
+             "dominant": self.crossing, "step_width": self.step_width,
+             "iterations": self.iterations, "nmaps": self.nmaps}
+        d.update({f"x_{n}": float(v) for n, v in zip(self.state_names, self.state)})
+        d.update({f"t_{k}": v for k, v in self.durations.items()})
+        return d
+
+    def simulate(self, strides=3, **kw):
+        """Simulate ``strides`` strides from the section state (see :func:`frontal.simulate`)."""
+        from .simulate import simulate
+
+        return simulate(self.params, self.model, self.omega, state=self.state,
+                        strides=strides, control=self.control, **kw)
+
+    def __repr__(self):
+        mu = ", ".join(f"{abs(m):.4f}" for m in (self.multipliers if self.multipliers is not None else [])[:3])
+        return (f"OrbitResult({self.model}, omega={self.omega:.4f} rad/s, {self.reason}, "
+                f"max|mu|={self.max_multiplier:.4f}, stable={self.stable}, |mu|=[{mu}])")
+
+
+def multiplier_kind(mu) -> str:
+    if mu is None or len(mu) == 0:
+        return "none"
+    m = mu[int(np.argmax(np.abs(mu)))]
+    if abs(m.imag) > 1e-9 * max(1.0, abs(m)):
+        return "complex"
+    return "flip" if m.real < 0 else "fold"
+
+
+def _fd_steps(x):
+    return 1e-6 * np.maximum(1.0, np.abs(x))
+
+
+def jacobian_fd(P, x, central=True, fx=None):
+    """Finite-difference Jacobian of the map ``P`` at ``x``; ``None`` if a probe fails."""
+    n = x.size
+    J = np.empty((n, n))
+    hs = _fd_steps(x)
+    if not central and fx is None:
+        fx, s = P(x)
+        if s:
+            return None
+    for i in range(n):
+        e = np.zeros(n)
+        e[i] = hs[i]
+        fp, s1 = P(x + e)
+        if s1:
+            return None
+        if central:
+            fm, s2 = P(x - e)
+            if s2:
+                return None
+            J[:, i] = (fp - fm) / (2 * hs[i])
+        else:
+            J[:, i] = (fp - fx) / hs[i]
+    return J
+
+
+def newton(P, x0, tol=1e-10, max_iter=30, J0=None):
+    """Damped Newton (chord) shooting for P(x) = x.
+
+    Returns ``(x, residual, status, iterations, J)``; ``J`` is the last
+    Jacobian of P used (reused as the chord matrix while convergence is fast).
+    """
+    x = np.array(x0, dtype=float)
+    fx, s = P(x)
+    if s:
+        return x, math.inf, s, 0, None
+    r = fx - x
+    res = float(np.max(np.abs(r)))
+    J = J0
+    fresh = False
+    it = 0
+    while res > tol and it < max_iter:
+        it += 1
+        if J is None:
+            J = jacobian_fd(P, x, central=False, fx=fx)
+            fresh = True
+            if J is None:
+                return x, res, st.NO_CONVERGENCE, it, None
+        A = J - np.eye(x.size)
+        try:
+            dx = -np.linalg.solve(A, r)
+        except np.linalg.LinAlgError:
+            return x, res, st.NO_CONVERGENCE, it, J
+        lam = 1.0
+        accepted = False
+        for _ in range(12):
+            xt = x + lam * dx
+            ft, s = P(xt)
+            if s == 0:
+                rt = ft - xt
+                rest = float(np.max(np.abs(rt)))
+                if rest < res:
+                    accepted = True
+                    break
+            lam *= 0.5
+        if not accepted:
+            if fresh:
+                return x, res, st.NO_CONVERGENCE, it, J
+            J = None  # stale chord matrix: recompute and retry
+            continue
+        slow = rest > 0.2 * res
+        x, fx, r, res = xt, ft, rt, rest
+        if slow and not fresh:
+            J = None
+        else:
+            fresh = False
+    status = st.OK if res <= tol else st.NO_CONVERGENCE
+    return x, res, status, it, J
+
+
+def nelder_mead(P, x0, tol=1e-10, max_iter=20000):
+    """The paper's route (MATLAB ``fminsearch``): minimise |P(x) - x|^2 by Nelder-Mead."""
+    from scipy.optimize import minimize
+
+    def cost(x):
+        fx, s = P(x)
+        if s:
+            return 1e6
+        return float(np.sum((fx - x) ** 2))
+
+    scale = np.maximum(1e-3, 0.05 * np.abs(np.asarray(x0)))
+    simplex = np.vstack([x0] + [x0 + np.eye(len(x0))[i] * scale[i] for i in range(len(x0))])
+    r = minimize(cost, x0, method="Nelder-Mead",
+                 options={"xatol": 1e-13, "fatol": tol ** 2, "maxiter": max_iter,
+                          "maxfev": max_iter, "initial_simplex": simplex, "adaptive": True})
+    x = r.x
+    fx, s = P(x)
+    res = float(np.max(np.abs(fx - x))) if s == 0 else math.inf
+    return x, res, (st.OK if res <= max(tol, 1e-8) else st.NO_CONVERGENCE) if s == 0 else s, r.nit
+
+
+def settle(P, x0, n=30):
+    """Iterate the map ``n`` times from ``x0`` (a cheap guess when the cycle attracts)."""
+    x = np.array(x0, dtype=float)
+    for _ in range(n):
+        fx, s = P(x)
+        if s:
+            return x, s
+        x = fx
+    return x, 0
+
+
+def describe(ctx: MapContext, x):
+    """Phase durations and step width along the half stride from section state ``x``."""
+    out = ctx.flow(x, record=False)
+    ev_t, ev_kind, n_ev = out[13], out[14], out[15]
+    td = [ev_t[i] for i in range(n_ev) if ev_kind[i] == 1]
+    lo = [ev_t[i] for i in range(n_ev) if ev_kind[i] == 2]
+    half = 0.5 * ctx.period
+    if not td or not lo:
+        return {}, float("nan")
+    t_ds = lo[0] - td[0]
+    # foot position at touchdown: rerun up to the touchdown instant
+    y_td = ctx.flow(x, t1=td[0] * (1 - 1e-12))[0]
+    _, _, fx, _ = ctx.model.kinematics(y_td, 0, ctx.p)
+    return {"single_support": half - t_ds, "double_support": t_ds,
+            "touchdown": td[0], "liftoff": lo[0]}, float(fx)
+
+
+def periodic_orbit(params: ModelParams, model="fixed_hip", omega: float = 20.0, guess=None,
+                   method="newton", control=None, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL,
+                   tol=1e-10, multipliers=True, _jacobian=None) -> OrbitResult:
+    """The symmetric period-one walking cycle at stride frequency ``omega``.
+
+    Parameters
+    ----------
+    params : ModelParams
+    model : str
+        ``"fixed_hip"``, ``"fixed_ankle"`` or ``"extended"``.
+    omega : float
+        Stride frequency omega_s (rad/s), T = 2 pi / omega_s.
+    guess : array_like, optional
+        Section state to start from; by default the map is iterated from the
+        model's rough initial state.
+    method : {"newton", "nelder-mead"}
+        Newton shooting (default) or the paper's Nelder-Mead route.
+    control : dict, optional
+        Active stance control, e.g. ``{"kp": 150}`` (K_D from damping ratio 0.1
+        unless ``"kd"`` is given).
+    rtol, atol : float
+        Integrator tolerances.
+    tol : float
+        Residual max |P(x) - x| to reach.
+
+    Returns
+    -------
+    OrbitResult
+    """
+    if method not in ("newton", "nelder-mead"):
+        raise ValueError(f"method must be 'newton' or 'nelder-mead', got {method!r}")
+    ctx = MapContext.build(params, model, omega, control, rtol, atol)
+    m = ctx.model
+    if guess is None:
+        x0 = m.initial_state(params, omega, ctx.p)
+        x0, s0 = settle(ctx, x0, 20)
+    else:
+        x0 = np.asarray(guess, dtype=float)
+        if x0.shape != (m.section_dim,):
+            raise ValueError(f"guess must have shape ({m.section_dim},), got {x0.shape}")
+    if method == "newton":
+        x, res, status, it, J = newton(ctx, x0, tol=tol, J0=_jacobian)
+    else:
+        x, res, status, it = nelder_mead(ctx, x0, tol=tol)
+    result = OrbitResult(model=m.name, omega=ctx.omega, params=params, state=x,
+                         state_names=m.state_names, residual=res, multipliers=np.array([]),
+                         status=status, iterations=it, method=method, control=control)
+    if status == st.OK and multipliers:
+        J = jacobian_fd(ctx, x, central=True)
+        if J is None:
+            result.status = st.NO_CONVERGENCE
+        else:
+            mu = np.linalg.eigvals(J)
+            result.multipliers = mu[np.argsort(-np.abs(mu))]
+            result.jacobian = J
+    if result.status == st.OK:
+        result.durations, result.step_width = describe(ctx, x)
+    result.nmaps = ctx.nmaps
+    return result
