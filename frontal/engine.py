@@ -15,7 +15,7 @@ hands it three compiled functions,
 
 The step-size control and the dense output are those of Dormand & Prince
 (1980) as used by ``scipy.integrate.RK45``; events are located on the
-dense output by the Illinois method, so the flow map is smooth in the
+dense output by the Illinois method (safeguarded by bisection), so the flow map is smooth in the
 initial state (needed for finite-difference Jacobians).
 """
 from __future__ import annotations
@@ -170,31 +170,39 @@ def integrate(rhs, guards, reset, y0, phase0, psi0, p, t0, t1, rtol, atol,
         x_first = 2.0
         for k in range(MAX_GUARDS):
             if g_old[k] >= 0.0 and g_new[k] < 0.0:
-                # Illinois method on x in [0, 1]
+                # Illinois false position on x in [0, 1], with a bisection
+                # every third iteration so the bracket always shrinks
                 a = 0.0
                 fa = g_old[k]
                 b = 1.0
                 fb = g_new[k]
                 side = 0
-                xr = 1.0
-                for _ in range(100):
-                    xr = (a * fb - b * fa) / (fb - fa)
+                for it in range(200):
+                    if it % 3 == 2:
+                        xr = 0.5 * (a + b)
+                        bis = True
+                    else:
+                        xr = (a * fb - b * fa) / (fb - fa)
+                        bis = False
                     _dense(y, h, K, P, xr, yd)
                     guards(phase, t + xr * h, yd, psi, p, g_tmp)
                     fr = g_tmp[k]
                     if fr < 0.0:
                         b = xr
                         fb = fr
-                        if side == -1:
+                        if side == -1 and not bis:
                             fa *= 0.5
                         side = -1
                     else:
                         a = xr
                         fa = fr
-                        if side == 1:
+                        if side == 1 and not bis:
                             fb *= 0.5
                         side = 1
-                    if (b - a) * h < 1e-13 or fr == 0.0:
+                    if fr == 0.0:
+                        b = xr  # landed on the boundary itself
+                        break
+                    if (b - a) * h < 1e-14:
                         break
                 xr = b  # the first point past the boundary
                 if xr < x_first:
