@@ -1,0 +1,26 @@
+# Jupyter Book 1.x configuration (https://jupyterbook.org/en/stable/customize/config.html)
+title: "frontal: minimum stride frequency for frontal-plane stability"
+author: the frontal team
+copyright: "2026"
+only_build_toc_files: true
+exclude_patterns: [_build, .venv, data, "**/.ipynb_checkpoints", README.md]
+
+execute:
+  # jupyter-cache cannot see changes to frontal/ or data/, so always execute;
+  # chapters read the committed caches under data/ and take seconds each.
+  execute_notebooks: force
+  timeout: 1800
+  allow_errors: false
+  stderr_output: remove-warn
+
+parse:
+  myst_enable_extensions: [dollarmath, amsmath, colon_fence, deflist, substitution]
+
+sphinx:
+  config:
+    html_show_copyright: false
+    nb_merge_streams: true
+
+html:
+  use_issues_button: false
+  use_repository_button: false
