@@ -34,18 +34,27 @@ l, th, ld, thd, lsw = sp.symbols("l th ld thd lsw", real=True)
 m, g, rho, d, I = sp.symbols("m g rho d I", positive=True)
 
 
-def geometry(model: str):
-    """Torso position r(q) and swing-foot position f(q, l_sw) as sympy vectors."""
+def points(model: str):
+    """Stance hip, swing hip, torso and swing foot (canonical frame) as sympy vectors."""
     if model == "fixed_hip":
         e = sp.Matrix([sp.sin(th), sp.cos(th)])
         pv = sp.Matrix([sp.cos(th), -sp.sin(th)])
-        return (l + d) * e + rho * pv, (l - lsw) * e + 2 * rho * pv
+        hip = l * e
+        hip2 = hip + 2 * rho * pv
+        return hip, hip2, hip + rho * pv + d * e, hip2 - lsw * e
     if model == "fixed_ankle":
         a = sp.Matrix([sp.cos(th), sp.sin(th)])
         n = sp.Matrix([-sp.sin(th), sp.cos(th)])
         hip = sp.Matrix([0, l])
-        return hip + rho * a + d * n, hip + 2 * rho * a - sp.Matrix([0, lsw])
+        hip2 = hip + 2 * rho * a
+        return hip, hip2, hip + rho * a + d * n, hip2 - sp.Matrix([0, lsw])
     raise ValueError(model)
+
+
+def geometry(model: str):
+    """Torso position r(q) and swing-foot position f(q, l_sw) as sympy vectors."""
+    _, _, r, f = points(model)
+    return r, f
 
 
 def lagrangian_terms(model: str):
@@ -92,6 +101,10 @@ def generate() -> str:
         M, h, T, V = lagrangian_terms(model)
         chunks.append(_emit(f"{model}_kinematics", ["l", "th", "lsw", "rho", "d"],
                             [r[0], r[1], f[0], f[1]]))
+        chunks.append("")
+        pts = points(model)
+        chunks.append(_emit(f"{model}_points", ["l", "th", "lsw", "rho", "d"],
+                            [c for v in pts for c in v]))
         chunks.append("")
         chunks.append(_emit(f"{model}_mass_matrix", ["l", "th", "m", "rho", "d", "I"],
                             [M[0, 0], M[0, 1], M[1, 1]]))

@@ -56,9 +56,12 @@ class MapContext:
     def flow(self, x, t1=None, record=False, max_touchdowns=1):
         m = self.model
         t1 = 0.5 * self.period if t1 is None else t1
-        out = integrate(m.rhs, m.guards, m.reset, np.asarray(x, dtype=float), 0, self.psi0,
-                        self.p, 0.0, t1, self.rtol, self.atol, max_touchdowns, record,
-                        MAX_STEPS)
+        args = (np.asarray(x, dtype=float), 0, self.psi0, self.p, 0.0, t1, self.rtol,
+                self.atol, max_touchdowns, record, MAX_STEPS)
+        if m.integrate is not None:
+            out = m.integrate(*args)
+        else:
+            out = integrate(m.rhs, m.guards, m.reset, *args)
         self.nfev += int(out[7])
         return out
 

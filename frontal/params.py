@@ -24,7 +24,7 @@ def _check(name: str, value, lo=None, hi=None, lo_open=False, hi_open=False):
         raise ValueError(f"{name} must be a number, got {value!r}") from None
     lo_s = "(" if lo_open else "["
     hi_s = ")" if hi_open else "]"
-    rng = f"{lo_s}{'-inf' if lo is None else lo}, {'inf' if hi is None else hi}{hi_s}"
+    rng = f"{lo_s}{'-inf' if lo is None else lo}, {'inf' if hi is None else hi}{hi_s if hi is not None else ')'}"
     if not math.isfinite(v):
         raise ValueError(f"{name} must be finite, allowed range {rng}, got {value!r}")
     bad = (lo is not None and (v < lo or (lo_open and v == lo))) or (

@@ -6,13 +6,24 @@ from numba import njit
 
 @njit(cache=True, fastmath=False)
 def fixed_hip_kinematics(l, th, lsw, rho, d):
-    x0 = cos(th)
-    x1 = rho*x0
-    x2 = sin(th)
-    x3 = d + l
+    x0 = sin(th)
+    x1 = l*x0
+    x2 = cos(th)
+    x3 = rho*x2
+    x4 = rho*x0
+    return d*x0 + x1 + x3, d*x2 + l*x2 - x4, -lsw*x0 + x1 + 2*x3, l*x2 - lsw*x2 - 2*x4
+
+@njit(cache=True, fastmath=False)
+def fixed_hip_points(l, th, lsw, rho, d):
+    x0 = sin(th)
+    x1 = l*x0
+    x2 = cos(th)
+    x3 = l*x2
     x4 = rho*x2
-    x5 = l - lsw
-    return x1 + x2*x3, x0*x3 - x4, 2*x1 + x2*x5, x0*x5 - 2*x4
+    x5 = x1 + 2*x4
+    x6 = rho*x0
+    x7 = 2*x6
+    return x1, x3, x5, x3 - x7, d*x0 + x1 + x4, d*x2 + x3 - x6, -lsw*x0 + x5, l*x2 - lsw*x2 - x7
 
 @njit(cache=True, fastmath=False)
 def fixed_hip_mass_matrix(l, th, m, rho, d, I):
@@ -28,7 +39,8 @@ def fixed_hip_bias(l, th, ld, thd, m, g, rho, d, I):
 @njit(cache=True, fastmath=False)
 def fixed_hip_energy(l, th, ld, thd, m, g, rho, d, I):
     x0 = thd**2
-    return (1/2)*I*x0 + (1/2)*m*(d**2*x0 + 2*d*l*x0 + l**2*x0 + ld**2 - 2*ld*rho*thd + rho**2*x0), -g*m*(rho*sin(th) - (d + l)*cos(th))
+    x1 = cos(th)
+    return (1/2)*I*x0 + (1/2)*m*(d**2*x0 + 2*d*l*x0 + l**2*x0 + ld**2 - 2*ld*rho*thd + rho**2*x0), g*m*(d*x1 + l*x1 - rho*sin(th))
 
 @njit(cache=True, fastmath=False)
 def fixed_ankle_kinematics(l, th, lsw, rho, d):
@@ -36,6 +48,15 @@ def fixed_ankle_kinematics(l, th, lsw, rho, d):
     x1 = cos(th)
     x2 = rho*x0
     return -d*x0 + rho*x1, d*x1 + l + x2, 2*rho*x1, l - lsw + 2*x2
+
+@njit(cache=True, fastmath=False)
+def fixed_ankle_points(l, th, lsw, rho, d):
+    x0 = cos(th)
+    x1 = 2*rho*x0
+    x2 = sin(th)
+    x3 = rho*x2
+    x4 = l + 2*x3
+    return 0, l, x1, x4, -d*x2 + rho*x0, d*x0 + l + x3, x1, -lsw + x4
 
 @njit(cache=True, fastmath=False)
 def fixed_ankle_mass_matrix(l, th, m, rho, d, I):

@@ -37,6 +37,16 @@ class Model:
         is ``None`` (passive) or a dict of user gains.
     energy : callable or None
         ``energy(y, p) -> (kinetic, potential)`` in single support.
+    points : callable or None
+        ``points(y, phase, p) -> dict`` of canonical-frame positions
+        (``stance_hip``, ``swing_hip``, ``torso``, ``swing_foot``; and any
+        others, e.g. leg masses) as (x, y) pairs, for drawing.
+    forces : callable or None
+        ``forces(phase, t, y, psi, p) -> (F_stance, F_swing)`` leg forces (N).
+    integrate : callable or None
+        :func:`frontal.engine.integrate` specialised to this model's functions
+        (cacheable by numba, see ``frontal.engine.SPECIALISED``); when
+        ``None`` the generic engine is called with ``rhs, guards, reset``.
     """
 
     name: str
@@ -50,6 +60,9 @@ class Model:
     kinematics: Callable
     default_gains: Callable
     energy: Callable | None = None
+    points: Callable | None = None
+    forces: Callable | None = None
+    integrate: Callable | None = None
     tilt_name: str = "theta"
     description: str = ""
     extra: dict = field(default_factory=dict)

@@ -1,5 +1,5 @@
 """Fixed-ankle model (paper Fig. 1b): stance leg vertical, the pelvis pivots on the stance hip."""
-from . import rigid
+from . import _engine_rigid, rigid
 from .base import Model
 
 
@@ -18,6 +18,7 @@ MODEL = Model(
     variant=rigid.FIXED_ANKLE,
     state_names=("l_st", "theta_h", "l_st_dot", "theta_h_dot", "l_sw"), section_dim=5,
     initial_state=rigid.initial_state, kinematics=rigid.kinematics, default_gains=_gains,
+    points=rigid.points, forces=rigid.forces, integrate=_engine_rigid.integrate,
     energy=lambda y, p: rigid.energy(y[0], y[1], y[2], y[3], p), tilt_name="theta_h",
     description="fixed ankle: stance leg vertical, pelvis rotates about the stance hip",
 )

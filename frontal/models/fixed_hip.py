@@ -1,5 +1,5 @@
 """Fixed-hip model (paper Fig. 1a): hips locked at 90 deg, the body pivots on the stance ankle."""
-from . import rigid
+from . import _engine_rigid, rigid
 from .base import Model
 
 
@@ -18,6 +18,7 @@ MODEL = Model(
     variant=rigid.FIXED_HIP,
     state_names=("l_st", "theta_a", "l_st_dot", "theta_a_dot", "l_sw"), section_dim=5,
     initial_state=rigid.initial_state, kinematics=rigid.kinematics, default_gains=_gains,
+    points=rigid.points, forces=rigid.forces, integrate=_engine_rigid.integrate,
     energy=lambda y, p: rigid.energy(y[0], y[1], y[2], y[3], p), tilt_name="theta_a",
     description="fixed hip: stance leg, pelvis and torso one rigid body on the stance ankle",
 )

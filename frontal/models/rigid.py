@@ -29,8 +29,9 @@ from ..gait import neutral_length
 from ..layout import (P_B, P_D, P_FALL, P_G, P_I, P_K, P_KD_ST, P_KP_ST, P_M, P_RHO, P_T,
                       P_VARIANT)
 from ._eom import (fixed_ankle_bias, fixed_ankle_energy, fixed_ankle_kinematics,
-                   fixed_ankle_mass_matrix, fixed_hip_bias, fixed_hip_energy,
-                   fixed_hip_kinematics, fixed_hip_mass_matrix)
+                   fixed_ankle_mass_matrix, fixed_ankle_points, fixed_hip_bias,
+                   fixed_hip_energy, fixed_hip_kinematics, fixed_hip_mass_matrix,
+                   fixed_hip_points)
 
 SS, DS = 0, 1
 FIXED_HIP, FIXED_ANKLE = 0, 1
@@ -154,7 +155,6 @@ def reset(phase, k, t, y, psi, p):
 
 def initial_state(params, omega, p):
     """A rough single-support state at the section (mid-swing) to start from."""
-    T = p[P_T]
     lsw = neutral_length(params.swing_fraction / 2, p)[0]
     return np.array([params.equilibrium_length, 0.0, 0.0, 0.0, lsw])
 
@@ -165,8 +165,20 @@ def kinematics(y, phase, p):
     return tx, ty, fx, fy
 
 
-def tilt_is_leg(p):
-    return p[P_VARIANT] == FIXED_HIP
+def points(y, phase, p):
+    """Canonical-frame points for drawing (stance foot at the origin)."""
+    f = fixed_hip_points if p[P_VARIANT] == FIXED_HIP else fixed_ankle_points
+    c = f(y[0], y[1], y[4], p[P_RHO], p[P_D])
+    return {"stance_foot": (0.0, 0.0), "stance_hip": (c[0], c[1]), "swing_hip": (c[2], c[3]),
+            "torso": (c[4], c[5]), "swing_foot": (c[6], c[7])}
+
+
+def forces(phase, t, y, psi, p):
+    """Stance (trailing) and swing (leading) leg forces (N); a swing leg carries none."""
+    phi = t / p[P_T] + psi
+    f1 = leg_force(phi, y[0], y[2], p)
+    f2 = leg_force(phi + 0.5, y[4], y[2], p) if phase == DS else 0.0
+    return f1, f2
 
 
 def stance_inertia(params, variant):
