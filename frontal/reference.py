@@ -19,10 +19,14 @@ and timed against each other (``benchmarks/bench_core.py``):
 
 Only the model equations (``rhs``/``guards``/``reset``) are shared with the
 engine; the integrator, step control, dense output and event location are
-SciPy's. One deliberate difference: the engine arms a guard that starts a
-phase slightly below zero (rounding after a reset) and fires it at once if it
-keeps falling; SciPy only fires on a sign change from >= 0. Neither happens on
-the walking cycles of the two simple models.
+SciPy's. Guards already negative when a phase starts follow the engine:
+
+* clearly violated (below ``-VIOLATED``, e.g. a swing foot below the ground at
+  the section): the engine fires it after its short first step (1 ms) at the
+  start time, so the reference fires it at once, without integrating;
+* rounding just after a reset: the guard counts as armed at zero (its event
+  function returns max(g, 0) at the start time), so it fires at once if it is
+  still negative after the first step and not at all if it rises.
 """
 from __future__ import annotations
 
@@ -44,6 +48,9 @@ from .params import ModelParams, check_omega
 
 DEFAULT_METHOD = "DOP853"
 """SciPy integrator of the reference route (8th order, suits tight tolerances)."""
+
+VIOLATED = 1e-9
+"""A guard below -VIOLATED at the start of a phase fires at once (see module docstring)."""
 
 MAX_EVENTS = 64
 """Events allowed per half stride before the run is declared stuck (as the engine's log)."""
@@ -87,13 +94,14 @@ class HalfStride:
 class _Phase:
     """``solve_ivp`` callbacks for one continuous phase with the clock offset ``psi``."""
 
-    def __init__(self, model, p, phase, psi, n):
+    def __init__(self, model, p, phase, psi, n, t_start):
         self.rhs_fn = model.rhs
         self.guards_fn = model.guards
         self.p = p
         self.phase = int(phase)
         self.psi = float(psi)
         self.n = n
+        self.t_start = float(t_start)
         self.nfev = 0
         self._g = np.zeros(MAX_GUARDS)
         self._key = None
@@ -118,7 +126,10 @@ class _Phase:
 
     def _event(self, k):
         def g(t, y):
-            return float(self._guards(t, y)[k])
+            v = float(self._guards(t, y)[k])
+            if t == self.t_start and v < 0.0:
+                return 0.0  # armed at its boundary, as in the engine
+            return v
 
         g.terminal = True
         g.direction = -1.0
@@ -164,24 +175,29 @@ def reference_flow(model, p, x, t1, psi0, method=DEFAULT_METHOD, rtol=DEFAULT_RT
         if len(events) >= MAX_EVENTS:
             status = st.MAX_STEPS
             break
-        cb = _Phase(model, p, phase, psi, n)
-        sol = solve_ivp(cb.fun, (t, t1), y, method=method, rtol=rtol, atol=atol,
-                        events=cb.events)
-        nfev += cb.nfev
-        if sol.status == -1:
-            status = st.STEP_TOO_SMALL
-            break
-        if sol.status == 0:  # reached t1 without an event
-            y = np.array(sol.y[:, -1], dtype=np.float64)
-            t = float(sol.t[-1])
-            break
-        # a terminal event: the earliest one ended the run
-        k_first, t_first = -1, math.inf
-        for k, te in enumerate(sol.t_events):
-            if len(te) and te[-1] < t_first:
-                k_first, t_first = k, float(te[-1])
-        y = np.array(sol.y_events[k_first][-1], dtype=np.float64)
-        t = t_first
+        cb = _Phase(model, p, phase, psi, n, t)
+        g0 = cb._guards(t, y)
+        violated = np.nonzero(g0 < -VIOLATED)[0]
+        if violated.size:  # fires at the start time, lowest index first (as the engine)
+            k_first = int(violated[0])
+        else:
+            sol = solve_ivp(cb.fun, (t, t1), y, method=method, rtol=rtol, atol=atol,
+                            events=cb.events)
+            nfev += cb.nfev
+            if sol.status == -1:
+                status = st.STEP_TOO_SMALL
+                break
+            if sol.status == 0:  # reached t1 without an event
+                y = np.array(sol.y[:, -1], dtype=np.float64)
+                t = float(sol.t[-1])
+                break
+            # a terminal event: the earliest one ended the run
+            k_first, t_first = -1, math.inf
+            for k, te in enumerate(sol.t_events):
+                if len(te) and te[-1] < t_first:
+                    k_first, t_first = k, float(te[-1])
+            y = np.array(sol.y_events[k_first][-1], dtype=np.float64)
+            t = t_first
         y_before = y.copy()
         new_phase, kind, status = model.reset(phase, k_first, t, y, psi, p)
         events.append((t, int(kind) if status == 0 else -int(status), y_before))
