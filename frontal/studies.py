@@ -291,3 +291,133 @@ def convention_sensitivity(base: ModelParams, variants=VARIANTS, omega_ns=(11.0,
                                                            resolution=2e-3)
                                              if thresholds and m == "fixed_hip" else np.nan)})
     return pd.DataFrame(rows)
+
+
+# --------------------------------------------------------------------------
+# chapter entry points: grids (full / quick) + cache
+# --------------------------------------------------------------------------
+SWEEP_BASE = BENCHMARK.replace(hip_width=0.54)
+"""Base of the one-parameter sweeps (chapters 3, 4, 6): the benchmark with
+w = 0.54 m, the top of the paper's width range. The paper does not give the
+widths of its sweeps; 0.45 m lies below this implementation's fixed-hip
+threshold for omega_n <= 10.5 rad/s (chapter 5), which would leave holes in
+the mass and stiffness sweeps."""
+
+THRESHOLD_HI = {"fixed_hip": 1.5, "fixed_ankle": 0.6}
+"""Upper bracket of the threshold bisection (m). The fixed-ankle model loses
+its stable cycle again at very wide hips (chapter 5), so its bracket stops
+just above the paper's width range."""
+
+
+def _cached(key, params, compute, recompute, quick):
+    from .cache import cached
+
+    return cached(key, params, compute, recompute=recompute, quick=quick)
+
+
+def mass_study(recompute=False, quick=False):
+    """Chapter 3: omega_s,min vs mass (Fig. 3) and with/without torso inertia (Fig. 4)."""
+    masses = [50.0, 75.0, 100.0] if quick else [float(m) for m in range(50, 101, 5)]
+    curves = {f"k = {k / 1e3:g} kN/m": {"stiffness": k} for k in (8e3, 10e3, 14e3)}
+    if quick:
+        curves = dict(list(curves.items())[1:2])
+    p = {"base": SWEEP_BASE, "masses": masses, "curves": curves, "models": MODELS}
+    mass = _cached("mass_sweep", p, lambda: one_parameter_sweep(
+        SWEEP_BASE, "mass", masses, curves), recompute, quick)
+    icurves = {"no inertia (r_g = 0)": {"gyration_radius": 0.0},
+               "r_g = 0.3 m": {"gyration_radius": 0.3}}
+    pi = {"base": SWEEP_BASE, "masses": masses, "curves": icurves, "models": MODELS}
+    inertia = _cached("inertia_sweep", pi, lambda: one_parameter_sweep(
+        SWEEP_BASE, "mass", masses, icurves), recompute, quick)
+    return {"mass": mass, "inertia": inertia}
+
+
+def stiffness_study(recompute=False, quick=False):
+    """Chapter 4: omega_s,min vs leg stiffness 6–20 kN/m (Fig. 5)."""
+    ks = [6e3, 12e3, 20e3] if quick else [float(k) for k in range(6000, 20001, 1000)]
+    curves = {f"m = {m:g} kg": {"mass": m} for m in (60.0, 80.0, 100.0)}
+    if quick:
+        curves = dict(list(curves.items())[1:2])
+    p = {"base": SWEEP_BASE, "stiffness": ks, "curves": curves, "models": MODELS}
+    return {"stiffness": _cached("stiffness_sweep", p, lambda: one_parameter_sweep(
+        SWEEP_BASE, "stiffness", ks, curves), recompute, quick)}
+
+
+def hip_width_study(recompute=False, quick=False):
+    """Chapter 5: omega_s,min vs hip width (Fig. 6a,b) and the threshold width (Fig. 7)."""
+    widths = ([0.34, 0.36, 0.52, 0.54] if quick
+              else [round(0.18 + 0.02 * i, 2) for i in range(19)])
+    omega_ns = [11.0, 14.0]
+    p = {"base": BENCHMARK, "widths": widths, "omega_ns": omega_ns, "models": MODELS,
+         "resolution": 1e-4}
+    sweep = _cached("hip_width_sweep", p, lambda: hip_width_sweep(
+        BENCHMARK, widths, omega_ns), recompute, quick)
+    l0s = [0.7, 1.2] if quick else [0.7, 0.825, 0.95, 1.075, 1.2]
+    wns = [10.0, 16.0] if quick else [8.0, 10.0, 12.0, 14.0, 16.0, 18.0, 20.0]
+    pt = {"base": BENCHMARK, "leg_lengths": l0s, "omega_ns": wns, "resolution": 1e-3,
+          "hi": THRESHOLD_HI["fixed_hip"]}
+    thr = _cached("threshold_widths", pt, lambda: threshold_widths(
+        BENCHMARK, l0s, wns, models=("fixed_hip",), hi=THRESHOLD_HI["fixed_hip"]),
+        recompute, quick)
+    wns_a = [10.0, 16.0] if quick else [8.0, 11.0, 14.0, 17.0, 20.0]
+    pa = {"base": BENCHMARK, "leg_lengths": [0.9], "omega_ns": wns_a, "resolution": 1e-3,
+          "hi": THRESHOLD_HI}
+
+    def both():
+        return pd.concat([threshold_widths(BENCHMARK, [0.9], wns_a, models=(m,),
+                                           hi=THRESHOLD_HI[m]) for m in MODELS],
+                         ignore_index=True)
+
+    thr_both = _cached("threshold_widths_models", pa, both, recompute, quick)
+    return {"sweep": sweep, "thresholds": thr, "thresholds_models": thr_both}
+
+
+def leg_length_study(recompute=False, quick=False):
+    """Chapter 6: omega_s,min vs l0 (Fig. 6c,d)."""
+    l0s = [0.7, 0.95, 1.2] if quick else [round(0.7 + 0.05 * i, 2) for i in range(11)]
+    curves = {"m = 80 kg, k = 10 kN/m": {"mass": 80.0, "stiffness": 10e3},
+              "m = 60 kg, k = 14 kN/m": {"mass": 60.0, "stiffness": 14e3},
+              "m = 100 kg, k = 8 kN/m": {"mass": 100.0, "stiffness": 8e3}}
+    if quick:
+        curves = dict(list(curves.items())[:1])
+    p = {"base": SWEEP_BASE, "leg_lengths": l0s, "curves": curves, "models": MODELS}
+    return {"leg_length": _cached("leg_length_sweep", p, lambda: one_parameter_sweep(
+        SWEEP_BASE, "leg_length", l0s, curves), recompute, quick)}
+
+
+RANDOM_MARGIN = (1.1, 1.3)
+"""Hip width of the random models: 1.1–1.3 x this implementation's fixed-hip threshold."""
+
+
+def random_study(n_models=50, seed=1, recompute=False, quick=False):
+    """Chapters 7–8: the Table I cohort (``n_models`` random models)."""
+    p = {"n": n_models, "seed": seed, "margin": RANDOM_MARGIN, "ranges": TABLE_I,
+         "models": MODELS, "base": BENCHMARK}
+    return _cached(f"random_models_seed{seed}", p, lambda: random_models(
+        n_models, seed, margin=RANDOM_MARGIN), recompute, quick)
+
+
+def same_omega_study(recompute=False, quick=False):
+    """Chapter 7: equal omega_n from different (m, k) (Fig. 8b)."""
+    masses = [50.0, 100.0] if quick else [50.0, 60.0, 70.0, 80.0, 90.0, 100.0]
+    wns = [12.0] if quick else [10.0, 12.0, 14.0]
+    p = {"base": SWEEP_BASE, "masses": masses, "omega_ns": wns, "models": MODELS,
+         "resolution": 1e-3}
+    return _cached("same_natural_frequency", p, lambda: same_natural_frequency(
+        SWEEP_BASE, wns, masses), recompute, quick)
+
+
+def convention_study(recompute=False, quick=False):
+    """Chapter 9: the conventions the paper leaves open."""
+    variants = ({k: VARIANTS[k] for k in ("baseline", "sinusoid profile")} if quick
+                else VARIANTS)
+    wns = (14.0,) if quick else (11.0, 16.0)
+    p = {"base": SWEEP_BASE, "variants": variants, "omega_ns": list(wns), "models": MODELS}
+    return _cached("conventions", p, lambda: convention_sensitivity(
+        SWEEP_BASE, variants, wns), recompute, quick)
+
+
+def branch_study(recompute=False, quick=False):
+    """Chapter 2: the continuation branches at the benchmark."""
+    p = {"params": BENCHMARK, "models": MODELS}
+    return _cached("branches", p, lambda: branches(BENCHMARK), recompute, quick)

@@ -1,0 +1,174 @@
+"""Figures for the book: model geometry, neutral-length profile, sweeps, animation.
+
+Every axis is labelled with its unit. Functions take an ``ax`` (or return a
+figure) and never call ``plt.show``.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .gait import neutral_profile
+from .layout import pack
+from .models import get_model
+
+MODEL_LABELS = {"fixed_hip": "fixed hip", "fixed_ankle": "fixed ankle", "extended": "extended"}
+MODEL_COLORS = {"fixed_hip": "C0", "fixed_ankle": "C1", "extended": "C2"}
+OMEGA_LABEL = r"$\omega_{s,\min}$ (rad/s)"
+
+
+def _segments(pts):
+    """Line segments of the stick figure from a dict of named points."""
+    return [
+        ("leg", pts["stance_foot"], pts["stance_hip"]),
+        ("pelvis", pts["stance_hip"], pts["swing_hip"]),
+        ("leg", pts["swing_hip"], pts["swing_foot"]),
+        ("torso", tuple(0.5 * (np.asarray(pts["stance_hip"]) + np.asarray(pts["swing_hip"]))),
+         pts["torso"]),
+    ]
+
+
+def draw_points(ax, pts, color="k", alpha=1.0, annotate=False):
+    """Draw the stick figure given named points (stance_foot, stance_hip, swing_hip, torso, swing_foot)."""
+    artists = []
+    for kind, a, b in _segments(pts):
+        lw = {"leg": 2.0, "pelvis": 3.0, "torso": 1.5}[kind]
+        ls = "-" if kind != "torso" else ":"
+        artists += ax.plot([a[0], b[0]], [a[1], b[1]], ls, color=color, lw=lw, alpha=alpha)
+    tx, ty = pts["torso"]
+    artists += ax.plot([tx], [ty], "o", color=color, ms=12, alpha=alpha)
+    for k in ("stance_hip", "swing_hip"):
+        artists += ax.plot(*pts[k], "o", mfc="white", mec=color, ms=5, alpha=alpha)
+    artists += ax.plot(*pts["stance_foot"], "^", color=color, ms=7, alpha=alpha)
+    if annotate:
+        ax.annotate("torso mass m", pts["torso"], xytext=(8, 8), textcoords="offset points",
+                    fontsize=8)
+        ax.annotate("stance foot", pts["stance_foot"], xytext=(-20, -14),
+                    textcoords="offset points", fontsize=8)
+        ax.annotate("swing foot", pts["swing_foot"], xytext=(4, -14),
+                    textcoords="offset points", fontsize=8)
+    return artists
+
+
+def draw_model(ax, params, model="fixed_hip", state=None, omega=20.0, phase=0,
+               annotate=True, color="k"):
+    """Draw ``model`` at a section ``state`` (default: upright at the static length).
+
+    Positions are in the canonical frame (stance foot at the origin), in m.
+    """
+    m = get_model(model)
+    p = pack(params, omega)
+    y = m.initial_state(params, omega, p) if state is None else np.asarray(state, float)
+    pts = m.points(y, phase, p)
+    draw_points(ax, pts, color=color, annotate=annotate)
+    ax.axhline(0, color="0.5", lw=1)
+    ax.set_aspect("equal")
+    ax.set_xlabel("lateral position x (m)")
+    ax.set_ylabel("height y (m)")
+    ax.set_title(MODEL_LABELS.get(m.name, m.name))
+    return ax
+
+
+def neutral_length_figure(params, period=0.3, strides=2):
+    """Neutral length l_n(t) and its rate for both legs (paper Fig. 2)."""
+    import matplotlib.pyplot as plt
+
+    omega = 2 * np.pi / period
+    t = np.linspace(0, strides * period, 800)
+    fig, axs = plt.subplots(2, 1, sharex=True, figsize=(6.5, 4.2))
+    for off, name, ls in ((0.0, "leg 1", "-"), (0.5, "leg 2", "--")):
+        ln, lnd = neutral_profile(params, omega, t, offset=off)
+        axs[0].plot(t, ln, ls, label=name)
+        axs[1].plot(t, lnd, ls, label=name)
+    axs[0].set_ylabel(r"neutral length $l_n$ (m)")
+    axs[1].set_ylabel(r"$\dot l_n$ (m/s)")
+    axs[1].set_xlabel("time t (s)")
+    axs[0].legend(fontsize=8, loc="lower right")
+    axs[0].set_title(f"T = {period:g} s, $l_0$ = {params.leg_length:g} m, "
+                     f"retraction {params.retraction_depth:.2f} m, {params.profile}")
+    fig.tight_layout()
+    return fig
+
+
+def sweep_plot(ax, df, x, xlabel, by="curve", y="omega_min", xscale=1.0, prediction=False,
+               ylabel=OMEGA_LABEL, marker="o"):
+    """omega_s,min (or ``y``) against column ``x``, one line per value of ``by``."""
+    for i, (label, g) in enumerate(df.groupby(by, sort=False)):
+        g = g.sort_values(x)
+        ax.plot(g[x] * xscale, g[y], marker + "-", ms=4, color=f"C{i}", label=str(label))
+        if prediction:
+            ax.plot(g[x] * xscale, g["omega_pred"], ":", color=f"C{i}", lw=1)
+    if prediction:
+        ax.plot([], [], "k:", lw=1, label=r"paper eq. 5: $\omega_n+\omega_p$")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    return ax
+
+
+def model_panels(df, x, xlabel, by="curve", models=("fixed_hip", "fixed_ankle"),
+                 prediction=False, xscale=1.0, figsize=(10, 3.8), sharey=True):
+    """One :func:`sweep_plot` panel per model, side by side (paper Figs. 3, 5, 6)."""
+    import matplotlib.pyplot as plt
+
+    fig, axs = plt.subplots(1, len(models), figsize=figsize, sharey=sharey)
+    axs = np.atleast_1d(axs)
+    for ax, (letter, m) in zip(axs, zip("abcdef", models)):
+        sweep_plot(ax, df[df.model == m], x, xlabel, by=by, prediction=prediction,
+                   xscale=xscale)
+        ax.set_title(f"({letter}) {MODEL_LABELS.get(m, m)}")
+    fig.tight_layout()
+    return fig
+
+
+def animate(traj, frames=40, interval=60, figsize=(4.2, 3.6), dpi=70):
+    """A small matplotlib animation of a :class:`frontal.simulate.Trajectory` stick figure.
+
+    Returns a ``FuncAnimation``; ``anim.to_jshtml()`` embeds it in a page.
+    """
+    import matplotlib.pyplot as plt
+    from matplotlib.animation import FuncAnimation
+
+    pts = traj.points
+    t = traj.t
+    ts = np.linspace(t[0], t[-1], frames)
+    idx = np.searchsorted(t, ts).clip(0, len(t) - 1)
+    allx = np.concatenate([v[:, 0] for v in pts.values()])
+    ally = np.concatenate([v[:, 1] for v in pts.values()])
+    fig, ax = plt.subplots(figsize=figsize, dpi=dpi)
+    pad = 0.1
+
+    def frame(j):
+        ax.cla()
+        i = idx[j]
+        draw_points(ax, {k: tuple(v[i]) for k, v in pts.items()})
+        ax.axhline(0, color="0.5", lw=1)
+        ax.set_xlim(allx.min() - pad, allx.max() + pad)
+        ax.set_ylim(-0.05, ally.max() + pad)
+        ax.set_aspect("equal")
+        ax.set_xlabel("lateral position x (m)")
+        ax.set_ylabel("height y (m)")
+        ax.set_title(f"{MODEL_LABELS.get(traj.model, traj.model)}, t = {t[i]:.2f} s", fontsize=9)
+        return []
+
+    anim = FuncAnimation(fig, frame, frames=frames, interval=interval, blit=False)
+    plt.close(fig)
+    return anim
+
+
+def multiplier_plot(ax, branches, models=("fixed_hip", "fixed_ankle")):
+    """Largest |multiplier| against stride frequency along each model's branch."""
+    for m in models:
+        b = branches[(branches.model == m) & (branches.status == 0)].sort_values("omega")
+        c = MODEL_COLORS.get(m)
+        ax.plot(b.omega, b.max_multiplier, ".-", color=c, label=MODEL_LABELS.get(m, m))
+        om = branches[branches.model == m].omega_min.iloc[0]
+        if np.isfinite(om):
+            ax.axvline(om, color=c, ls="--", lw=0.8)
+    ax.axhline(1, color="k", lw=0.8)
+    ax.set_xlabel(r"stride frequency $\omega_s$ (rad/s)")
+    ax.set_ylabel(r"largest Floquet multiplier $|\mu|_{\max}$")
+    ax.set_yscale("log")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return ax
