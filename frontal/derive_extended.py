@@ -45,7 +45,17 @@ from __future__ import annotations
 
 import sympy as sp
 
-from .derive import _emit
+from .derive import _emit as _emit_raw
+
+
+def _emit(name, args, exprs):
+    """:func:`frontal.derive._emit` with integer constants written as floats.
+
+    numba can index a returned tuple only when every entry has one type; an
+    exact ``0`` entry of a mass matrix would otherwise be an int.
+    """
+    return _emit_raw(name, args, [sp.Float(e) if e.is_Number else e
+                                  for e in (sp.sympify(v) for v in exprs)])
 
 x, y, l1, ta, t1, l2, t2 = sp.symbols("x y l1 ta t1 l2 t2", real=True)
 xd, yd, l1d, tad, t1d, l2d, t2d = sp.symbols("xd yd l1d tad t1d l2d t2d", real=True)

@@ -81,7 +81,7 @@ def ext_mass_matrix(l1, ta, t1, l2, t2, mT, mL, IT, rho, d, lm):
     x34 = mL*x17 + x32
     x35 = mL*(d*x24 + rho*x27)
     x36 = x17 + x22 - 2*x23 - x26 - x29 + x30 + x31
-    return x1, 0, -mL*x2, mL*(-l1*x3 + lm*x3 - x8), mL*x8, -x10, -x11*x12, x1, -mL*x3, mL*(l1*x2 - lm*x2 - x13), mL*x13, -x12, x10*x11, mL, mL*x16, -mL*x16, 0, 0, l1**2*mL - l1*x18 + x0*x17 - x18*x19 - x18*x20 + x19*x21 + x20*x21 + x32, d*lm*mL*x15 + lm*mL*rho*x14 - x19*x33 - x20*x33 - x34, x35, mL*x36, x34, -x35, -mL*x36, mL, 0, mL*x11**2
+    return x1, 0.0, -mL*x2, mL*(-l1*x3 + lm*x3 - x8), mL*x8, -x10, -x11*x12, x1, -mL*x3, mL*(l1*x2 - lm*x2 - x13), mL*x13, -x12, x10*x11, mL, mL*x16, -mL*x16, 0.0, 0.0, l1**2*mL - l1*x18 + x0*x17 - x18*x19 - x18*x20 + x19*x21 + x20*x21 + x32, d*lm*mL*x15 + lm*mL*rho*x14 - x19*x33 - x20*x33 - x34, x35, mL*x36, x34, -x35, -mL*x36, mL, 0.0, mL*x11**2
 
 @njit(cache=True, fastmath=False)
 def ext_bias(l1, ta, t1, l2, t2, xd, yd, l1d, tad, t1d, l2d, t2d, mT, mL, IT, g, rho, d, lm):
@@ -231,7 +231,7 @@ def ext_foot1_jacobian(l1, ta, t1, l2, t2, xd, yd, l1d, tad, t1d, l2d, t2d, mT, 
     x11 = l1d*x1
     x12 = l1d*x0
     x13 = -x5
-    return 1, 0, -x0, -x6, x5, 0, 0, 0, 1, -x1, x9, x10, 0, 0, t1d*(-t1d*x10 + tad*x10) - tad*x11 + tad*(t1d*x10 + tad*x9 - x11), t1d*(t1d*x5 + tad*x13) + tad*x12 + tad*(t1d*x13 + tad*x6 + x12)
+    return 1.00000000000000, 0.0, -x0, -x6, x5, 0.0, 0.0, 0.0, 1.00000000000000, -x1, x9, x10, 0.0, 0.0, t1d*(-t1d*x10 + tad*x10) - tad*x11 + tad*(t1d*x10 + tad*x9 - x11), t1d*(t1d*x5 + tad*x13) + tad*x12 + tad*(t1d*x13 + tad*x6 + x12)
 
 @njit(cache=True, fastmath=False)
 def ext_foot1_state(x, y, l1, ta, t1, l2, t2, xd, yd, l1d, tad, t1d, l2d, t2d, mT, mL, IT, g, rho, d, lm):
@@ -266,7 +266,7 @@ def ext_foot2_jacobian(l1, ta, t1, l2, t2, xd, yd, l1d, tad, t1d, l2d, t2d, mT, 
     x13 = t2d*x11
     x14 = x12 - x13
     x15 = l2d*x8 + t2d*x4
-    return 1, 0, 0, x7, x6, -x8, -x4, 0, 1, 0, x10, x9, -x3, x11, l2d*(t1d*x3 - t2d*x3 - tad*x3) + t1d*(t1d*x10 + tad*x9 + x14) + t2d*(l2*tad*x8 - t1d*x11 - x14) + tad*(t1d*x9 + tad*x10 - x12 + x13), l2d*(-t1d*x8 + t2d*x8 + tad*x8) + t1d*(t1d*x6 + tad*x7 - x15) + t2d*(-t1d*x4 + tad*x4 + x15) + tad*(t1d*x7 + tad*x6 + x15)
+    return 1.00000000000000, 0.0, 0.0, x7, x6, -x8, -x4, 0.0, 1.00000000000000, 0.0, x10, x9, -x3, x11, l2d*(t1d*x3 - t2d*x3 - tad*x3) + t1d*(t1d*x10 + tad*x9 + x14) + t2d*(l2*tad*x8 - t1d*x11 - x14) + tad*(t1d*x9 + tad*x10 - x12 + x13), l2d*(-t1d*x8 + t2d*x8 + tad*x8) + t1d*(t1d*x6 + tad*x7 - x15) + t2d*(-t1d*x4 + tad*x4 + x15) + tad*(t1d*x7 + tad*x6 + x15)
 
 @njit(cache=True, fastmath=False)
 def ext_foot2_state(x, y, l1, ta, t1, l2, t2, xd, yd, l1d, tad, t1d, l2d, t2d, mT, mL, IT, g, rho, d, lm):
@@ -325,7 +325,7 @@ def ext_momentum(l1, ta, t1, l2, t2, xd, yd, l1d, tad, t1d, l2d, t2d, mT, mL, IT
     x38 = l1d*x2
     x39 = l2d*x22 + t2d*x23
     x40 = -mL*x11 + x18
-    return x0, 0, -x2, -mL*x12 + x18, x20, -x22, -x23, 0, x0, -x24, x29, x31, -x32, x33, l2d*(mL*t1d*x15 - t2d*x32 - tad*x32) + t1d*(t1d*(-mL*x30 + x28) + tad*x31 + x37) + t2d*(mL*tad*x13*x21 - t1d*x33 - x37) - tad*x34 + tad*(t1d*x31 + tad*x29 - x34 - x35 + x36), l2d*(-t1d*x22 + t2d*x22 + tad*x22) + t1d*(t1d*x20 + tad*x40 - x39) + t2d*(-t1d*x23 + tad*x23 + x39) + tad*x38 + tad*(t1d*x40 + tad*(mL*x12 + x19) + x38 + x39)
+    return x0, 0.0, -x2, -mL*x12 + x18, x20, -x22, -x23, 0.0, x0, -x24, x29, x31, -x32, x33, l2d*(mL*t1d*x15 - t2d*x32 - tad*x32) + t1d*(t1d*(-mL*x30 + x28) + tad*x31 + x37) + t2d*(mL*tad*x13*x21 - t1d*x33 - x37) - tad*x34 + tad*(t1d*x31 + tad*x29 - x34 - x35 + x36), l2d*(-t1d*x22 + t2d*x22 + tad*x22) + t1d*(t1d*x20 + tad*x40 - x39) + t2d*(-t1d*x23 + tad*x23 + x39) + tad*x38 + tad*(t1d*x40 + tad*(mL*x12 + x19) + x38 + x39)
 
 @njit(cache=True, fastmath=False)
 def ext_energy(x, y, l1, ta, t1, l2, t2, xd, yd, l1d, tad, t1d, l2d, t2d, mT, mL, IT, g, rho, d, lm):
