@@ -48,7 +48,11 @@ CHECKPOINT_VERSION = 1
 
 
 class SerialExecutor(cf.Executor):
-    """An executor that runs each task at once in the calling process (debugging, profiling)."""
+    """An executor that runs each task at once in the calling process (debugging, profiling).
+
+    An exception goes into the returned future; ``KeyboardInterrupt`` and
+    ``SystemExit`` propagate at once, so Ctrl-C stops a serial sweep.
+    """
 
     _max_workers = 1
 
@@ -56,7 +60,7 @@ class SerialExecutor(cf.Executor):
         f = cf.Future()
         try:
             f.set_result(fn(*args, **kwargs))
-        except BaseException as exc:  # noqa: BLE001 - handed to the caller via the future
+        except Exception as exc:  # noqa: BLE001 - handed to the caller via the future
             f.set_exception(exc)
         return f
 
@@ -244,6 +248,8 @@ def map_points(func, items, executor=None, progress=True, checkpoint=None, key=N
     if batch_size is None:
         batch_size = max(1, min(16, math.ceil(len(todo) / (4 * workers))))
     batches = [todo[j:j + batch_size] for j in range(0, len(todo), batch_size)]
+    if isinstance(executor, SerialExecutor):
+        max_pending = 1  # run and record one batch at a time
     max_pending = max_pending or 4 * workers
     bar = tqdm(total=n_total, initial=n_total - len(todo), disable=not progress,
                desc=desc, unit="pt", smoothing=0.1, dynamic_ncols=True)
