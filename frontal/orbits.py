@@ -179,8 +179,15 @@ def multiplier_kind(mu) -> str:
     return "flip" if m.real < 0 else "fold"
 
 
+FD_STEP = 5e-4
+"""Relative finite-difference step. Central differences at this step have a
+truncation error below 1e-6 in the multipliers here, while steps of 1e-6 are
+dominated by the adaptive integrator's noise (about rtol / step); see
+tests/test_core.py::test_multipliers_converge_as_tolerance_tightens."""
+
+
 def _fd_steps(x):
-    return 1e-6 * np.maximum(1.0, np.abs(x))
+    return FD_STEP * np.maximum(1.0, np.abs(x))
 
 
 def jacobian_fd(P, x, central=True, fx=None):
