@@ -85,6 +85,7 @@ def _atomic_write_bytes(path: Path, payload: bytes) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".tmp")
     try:
+        os.chmod(tmp, 0o644)  # mkstemp creates 0600; caches are shared files
         with os.fdopen(fd, "wb") as fh:
             fh.write(payload)
             fh.flush()

@@ -154,3 +154,232 @@ def combine(verdicts):
     if all(x == "not" for x in v):
         return "not"
     return "partly"
+
+
+# ---------------------------------------------------------------------------
+# assessments: study tables -> ledger rows (criteria stated in each row)
+# ---------------------------------------------------------------------------
+def _row(cid, ours, difference, verdict, criterion, paper=None):
+    paper = paper or dict((c[0], c[3]) for c in CLAIMS)[cid]
+    return {"id": cid, "paper": paper, "ours": ours, "difference": difference,
+            "verdict": verdict, "criterion": criterion}
+
+
+def _quadratic_p(x, y):
+    """p-value of the quadratic term of an OLS fit y ~ 1 + x + x²."""
+    import statsmodels.api as sm
+
+    x = np.asarray(x, float)
+    xc = (x - x.mean()) / (x.std() or 1.0)
+    X = np.column_stack([np.ones_like(xc), xc, xc ** 2])
+    r = sm.OLS(np.asarray(y, float), X).fit()
+    return float(r.pvalues[2]) if len(x) > 3 else float("nan")
+
+
+def assess_mass(df):
+    """C1 from the mass sweep."""
+    dec, nonlin, n = 0, 0, 0
+    for _, g in df.groupby(["model", "curve"]):
+        g = g.sort_values("mass")
+        y = g.omega_min.to_numpy()
+        ok = np.isfinite(y)
+        if ok.sum() < 3:
+            continue
+        n += 1
+        dec += bool(np.all(np.diff(y[ok]) < 0))
+        p = _quadratic_p(g.mass.to_numpy()[ok], y[ok])
+        nonlin += bool(np.isfinite(p) and p < 0.05)
+    v = ("reproduced" if n and dec == n and nonlin == n else
+         "partly" if n and dec == n else "not")
+    return _row("C1", f"decreasing in {dec}/{n} curves; quadratic term significant in {nonlin}/{n}",
+                "—", v, "reproduced: every curve strictly decreasing and its quadratic OLS term "
+                "significant (p < 0.05); partly: decreasing only")
+
+
+def assess_inertia(df):
+    """C2 from the inertia sweep (curves 'no inertia' / 'r_g = 0.3 m'), per model."""
+    worst, mean = {}, {}
+    for m, g in df.groupby("model"):
+        a = g[g.gyration_radius == 0].set_index("mass").omega_min
+        b = g[g.gyration_radius > 0].set_index("mass").omega_min
+        r = (100 * (b - a) / a).dropna()
+        worst[m] = float(r.abs().max()) if len(r) else math.nan
+        mean[m] = float(r.mean()) if len(r) else math.nan
+    ok = {m: np.isfinite(w) and w <= 2 for m, w in worst.items()}
+    v = "reproduced" if all(ok.values()) else ("partly" if any(ok.values()) else "not")
+    ours = "; ".join(f"{m.replace('_', ' ')}: largest change {fmt(worst[m], 2)} % "
+                     f"(mean {fmt(mean[m], 2)} %)" for m in worst)
+    return _row("C2", ours, ", ".join(f"{fmt(worst[m], 2)} %" for m in worst), v,
+                "per model: 'nearly identical' if |change| <= 2 % at every mass; reproduced "
+                "when both models meet it, partly when one does")
+
+
+def assess_doubling(d):
+    """C3 from :func:`frontal.studies.doubling_effect`, per model."""
+    parts, vs = [], []
+    for m, g in d.groupby("model"):
+        r = g.rise_pct.to_numpy()
+        med = float(np.median(r))
+        vs.append(in_range(med, 30, 40, slack=1.0))
+        parts.append(f"{m.replace('_', ' ')}: median {fmt(med, 3)} % (range "
+                     f"{fmt(float(r.min()), 3)}–{fmt(float(r.max()), 3)} %, {r.size} pairs)")
+    meds = d.groupby("model").rise_pct.median()
+    return _row("C3", "; ".join(parts) if parts else "n/a",
+                ", ".join(f"{fmt(v - 35, 2)}" for v in meds) + " points from the middle of 30–40 %",
+                combine(vs) if vs else "not",
+                "per model, the median rise over all (k, 2k) pairs: reproduced inside 30–40 %, "
+                "partly within 20–50 %; the claim says 'all models', so both must be reproduced")
+
+
+def assess_width_sensitivity(sens, thresholds=None):
+    """C4 (omega_n = 11) and C5 (omega_n = 14), fixed hip."""
+    rows = []
+    paper = {11.0: (3.0, 0.1), 14.0: (1.0, 0.04)}
+    for cid, wn in (("C4", 11.0), ("C5", 14.0)):
+        s = sens[(sens.model == "fixed_hip") & np.isclose(sens.omega_n, wn)]
+        narrow = s[np.isclose(s.w_from, 0.36)].rise_pct.iloc[0]
+        wide = s[np.isclose(s.w_from, 0.54)].rise_pct.iloc[0]
+        vs = [same_order(narrow, paper[wn][0]), same_order(wide, paper[wn][1])]
+        ours = f"{fmt(narrow, 2)} %, {fmt(wide, 2)} %"
+        if not np.isfinite(narrow):
+            ours += " (no stable cycle at 0.34 m or 0.36 m"
+            if thresholds is not None:
+                ours += f": threshold {fmt(thresholds.get(wn, math.nan), 3)} m"
+            ours += ")"
+        rows.append(_row(cid, ours, f"narrow {fmt(narrow - paper[wn][0], 2)}, wide "
+                         f"{fmt(wide - paper[wn][1], 2)} points", combine(vs),
+                         "each figure: reproduced within a factor 1.5 of the paper's, partly "
+                         "within a factor 3; not when no stable cycle exists there"))
+    return rows
+
+
+def assess_fixed_ankle_width(df):
+    """C6: fixed ankle, sensitivity at narrow widths, rising omega_min at wide hips for high omega_n."""
+    a = df[df.model == "fixed_ankle"]
+    sens, slopes = {}, {}
+    for wn, g in a.groupby("omega_n_target"):
+        g = g.dropna(subset=["omega_min"]).sort_values("hip_width")
+        if len(g) < 4:
+            sens[wn] = (math.nan, math.nan)
+            slopes[wn] = math.nan
+            continue
+        dw = np.diff(g.hip_width.to_numpy())
+        dy = np.diff(g.omega_min.to_numpy()) / g.omega_min.to_numpy()[:-1] / dw
+        sens[wn] = (float(dy[0]), float(np.median(dy[len(dy) // 2:])))
+        wide = g[g.hip_width >= g.hip_width.max() - 0.1]
+        slopes[wn] = float(np.polyfit(wide.hip_width, wide.omega_min, 1)[0])
+    wns = sorted(sens)
+    lo, hi = wns[0], wns[-1]
+    narrow_ok = all(np.isfinite(sens[w][0]) and abs(sens[w][0]) > abs(sens[w][1]) for w in wns)
+    wide_ok = np.isfinite(slopes[hi]) and slopes[hi] > 0 and slopes[hi] > slopes[lo]
+    v = "reproduced" if narrow_ok and wide_ok else ("partly" if narrow_ok or wide_ok else "not")
+    ours = "; ".join(f"ω_n = {w:g}: narrowest-pair sensitivity {fmt(100 * sens[w][0], 2)} %/m vs "
+                     f"wide {fmt(100 * sens[w][1], 2)} %/m, slope at wide hips "
+                     f"{fmt(slopes[w], 2)} rad/s per m" for w in wns)
+    return _row("C6", ours, "—", v, "reproduced: at both ω_n the relative change per metre "
+                "at the narrowest stable pair exceeds the wide-hip median, and at the higher "
+                "ω_n ω_s,min rises with w over the widest 0.1 m (more than at the lower ω_n)")
+
+
+def assess_threshold_order(thr_models):
+    """C7: threshold exists; fixed hip's larger than fixed ankle's."""
+    t = thr_models.pivot_table(index="omega_n", columns="model", values="w_min")
+    n = len(t)
+    exists = int(t["fixed_hip"].notna().sum())
+    larger = int((t["fixed_hip"] > t["fixed_ankle"]).sum())
+    v = "reproduced" if exists == n and larger == n else ("partly" if larger or exists else "not")
+    ours = ", ".join(f"ω_n {w:g}: {fmt(r.fixed_hip, 3)} vs {fmt(r.fixed_ankle, 3)} m"
+                     for w, r in t.iterrows())
+    return _row("C7", f"fixed hip vs fixed ankle threshold (l0 = 0.9 m): {ours}",
+                f"fixed hip larger at {larger}/{n} ω_n", v,
+                "reproduced: a finite fixed-hip threshold at every ω_n and larger than the "
+                "fixed-ankle one at every ω_n (a fixed-ankle threshold of 0.01 m means stable "
+                "down to the bracket's lower end)")
+
+
+def _fit_verdicts(f, slope, slope_tol, intercept, intercept_tol, r2):
+    vs = [in_range(f.slope, slope - slope_tol, slope + slope_tol, slack=2.0),
+          in_range(f.intercept, intercept - intercept_tol, intercept + intercept_tol, slack=2.0),
+          "reproduced" if f.r2 >= r2 - 0.005 else ("partly" if f.r2 >= 0.95 else "not")]
+    return combine(vs)
+
+
+def assess_threshold_fit(f, max_eq3_error_pct):
+    """C8 from the OLS of sqrt(l_eq)/rho_min on omega_n."""
+    v = _fit_verdicts(f, 0.5, 0.05, 0.0, 0.25, 0.997)
+    return _row("C8", f"R² = {f.r2:.4f}, slope {f.slope:.3f} [{f.slope_ci[0]:.3f}, "
+                      f"{f.slope_ci[1]:.3f}], intercept {f.intercept:.3f} "
+                      f"[{f.intercept_ci[0]:.3f}, {f.intercept_ci[1]:.3f}]; eq. 3 off by up to "
+                      f"{fmt(max_eq3_error_pct, 2)} %",
+                f"slope {f.slope - 0.5:+.3f}, intercept {f.intercept:+.3f}, R² "
+                f"{f.r2 - 0.997:+.4f}", v,
+                "slope within 0.5 ± 0.05, intercept within 0 ± 0.25 (1/√m), R² >= 0.992 → "
+                "reproduced each; within 3× those tolerances (R² >= 0.95) → partly")
+
+
+def assess_leg_length(df):
+    """C9: little change with l0, slightly higher for longer legs."""
+    rel, pos, n = [], 0, 0
+    for _, g in df.groupby(["model", "curve"]):
+        g = g.dropna(subset=["omega_min"])
+        if len(g) < 3:
+            continue
+        n += 1
+        rel.append(100 * (g.omega_min.max() - g.omega_min.min()) / g.omega_min.mean())
+        pos += bool(np.polyfit(g.leg_length, g.omega_min, 1)[0] > 0)
+    worst = max(rel) if rel else math.nan
+    small = np.isfinite(worst) and worst <= 10
+    v = "reproduced" if small and pos == n else ("partly" if small or pos else "not")
+    return _row("C9", f"largest variation over 0.7–1.2 m: {fmt(worst, 2)} % of the mean; "
+                      f"rising with l0 in {pos}/{n} curves", "—", v,
+                "reproduced: variation <= 10 % of the mean in every curve and a positive "
+                "OLS slope in every curve; partly: one of the two")
+
+
+def assess_natural_frequency(f, band_halfwidth, model):
+    """C10 from the OLS of omega_min on omega_n (random cohort)."""
+    v = "reproduced" if f.r2 >= 0.985 else ("partly" if f.r2 >= 0.95 else "not")
+    return _row("C10", f"{model}: R² = {f.r2:.4f}, slope {f.slope:.3f}, intercept "
+                       f"{f.intercept:.2f} rad/s, 95 % prediction band ± {band_halfwidth:.2f} "
+                       f"rad/s (n = {f.n})", f"R² {f.r2 - 0.99:+.4f}", v,
+                "R² >= 0.985 (0.99 to the paper's 2 digits) → reproduced, >= 0.95 → partly")
+
+
+def assess_same_omega(df):
+    """C11: spread of omega_min over (m, k) with equal omega_n."""
+    spreads = []
+    for _, g in df.groupby(["model", "omega_n_target"]):
+        y = g.omega_min.dropna()
+        if len(y) >= 2:
+            spreads.append(100 * (y.max() - y.min()) / y.mean())
+    worst = max(spreads) if spreads else math.nan
+    v = ("reproduced" if worst <= 0.1 else "partly" if worst <= 1 else "not") \
+        if np.isfinite(worst) else "not"
+    return _row("C11", f"largest spread {fmt(worst, 2)} % of ω_s,min", f"{fmt(worst, 2)} %", v,
+                "spread (max − min)/mean over the masses: <= 0.1 % (the search resolution) → "
+                "reproduced, <= 1 % → partly")
+
+
+def assess_dimensionless(f):
+    """C12 from the OLS of omega_hat on sqrt(k_hat)."""
+    v = _fit_verdicts(f, 1.0, 0.1, 1.0, 0.2, 0.99)
+    return _row("C12", f"R² = {f.r2:.4f}, slope {f.slope:.3f} [{f.slope_ci[0]:.3f}, "
+                       f"{f.slope_ci[1]:.3f}], intercept {f.intercept:.3f} "
+                       f"[{f.intercept_ci[0]:.3f}, {f.intercept_ci[1]:.3f}]",
+                f"slope {f.slope - 1:+.3f}, intercept {f.intercept - 1:+.3f}, R² "
+                f"{f.r2 - 0.99:+.4f}", v,
+                "slope within 1 ± 0.1, intercept within 1 ± 0.2, R² >= 0.985 → reproduced each; "
+                "within 3× those tolerances (R² >= 0.95) → partly")
+
+
+def assess_validation(dev):
+    """C13 from |predicted - computed| (rad/s) on fresh models."""
+    dev = np.asarray(dev, float)
+    dev = dev[np.isfinite(dev)]
+    worst = float(np.max(np.abs(dev))) if dev.size else math.nan
+    v = in_range(worst, 0.0, 1.0, slack=1.0)
+    return _row("C13", f"largest |eq. 5 − computed| = {fmt(worst, 3)} rad/s "
+                       f"({fmt(worst / (2 * math.pi), 2)} Hz), mean {fmt(float(np.mean(dev)), 3)} "
+                       f"rad/s (signed), n = {dev.size}",
+                f"{fmt(worst - 1.0, 2)} rad/s", v,
+                "reproduced: largest deviation <= 1 rad/s; partly: <= 2 rad/s")

@@ -174,16 +174,39 @@ def threshold_widths(base: ModelParams, leg_lengths, omega_ns, models=("fixed_hi
     One row per (model, l0, omega_n) with w_min, rho_min = w_min/2, l_eq,
     sqrt(l_eq)/rho_min (paper Fig. 7) and eq. 3's prediction.
     """
-    rows = []
+    items = []
     for model, l0, wn in itertools.product(models, leg_lengths, omega_ns):
         p = base.replace(leg_length=l0).with_natural_frequency(wn, keep="stiffness")
-        w = min_hip_width(p, model, lo=lo, hi=hi, resolution=resolution)
-        rows.append({"model": model, "leg_length": l0, "omega_n": p.natural_frequency,
-                     "mass": p.mass, "stiffness": p.stiffness, "l_eq": p.equilibrium_length,
-                     "w_min": w, "rho_min": w / 2,
-                     "sqrt_leq_over_rho": math.sqrt(p.equilibrium_length) / (w / 2),
-                     "w_min_eq3": predict.min_hip_width(p)})
-    return pd.DataFrame(rows)
+        items.append((p, model, lo, hi, resolution))
+    rows = map_thresholds(items)
+    out = []
+    for (p, model, *_), w in zip(items, rows):
+        out.append({"model": model, "leg_length": p.leg_length, "omega_n": p.natural_frequency,
+                    "mass": p.mass, "stiffness": p.stiffness, "l_eq": p.equilibrium_length,
+                    "w_min": w, "rho_min": w / 2,
+                    "sqrt_leq_over_rho": math.sqrt(p.equilibrium_length) / (w / 2),
+                    "w_min_eq3": predict.min_hip_width(p)})
+    return pd.DataFrame(out)
+
+
+def _threshold_task(item) -> dict:
+    p, model, lo, hi, resolution = item
+    return {"w_min": min_hip_width(p, model, lo=lo, hi=hi, resolution=resolution)}
+
+
+def map_thresholds(items) -> list[float]:
+    """:func:`frontal.search.min_hip_width` for many ``(params, model, lo, hi, resolution)``.
+
+    Runs on :func:`frontal.sweep.map_points` (all cores) when available.
+    """
+    items = list(items)
+    try:
+        from .sweep import map_points
+    except ImportError:
+        return [_threshold_task(it)["w_min"] for it in items]
+    df = map_points(_threshold_task, items, progress=False,
+                    key=lambda it: (tuple(sorted(it[0].to_dict().items())),) + tuple(it[1:]))
+    return [float(v) for v in df["w_min"]]
 
 
 # --------------------------------------------------------------------------
@@ -224,11 +247,9 @@ def random_models(n: int = 50, seed: int = 1, margin=(1.1, 1.3), models=MODELS,
     omega_s,min is computed for every model in ``models``.
     """
     ps, rng = draw_models(n, seed)
+    thr = map_thresholds([(p, threshold_model, 0.01, 2.0, 1e-3) for p in ps])
     final = []
-    thr = []
-    for p in ps:
-        w_thr = min_hip_width(p, threshold_model, lo=0.01, hi=2.0, resolution=1e-3)
-        thr.append(w_thr)
+    for p, w_thr in zip(ps, thr):
         f = rng.uniform(*margin)
         final.append(p.replace(hip_width=f * w_thr) if math.isfinite(w_thr) else p)
     frames = []
@@ -421,3 +442,10 @@ def branch_study(recompute=False, quick=False):
     """Chapter 2: the continuation branches at the benchmark."""
     p = {"params": BENCHMARK, "models": MODELS}
     return _cached("branches", p, lambda: branches(BENCHMARK), recompute, quick)
+
+
+def min_width_on_grid(df: pd.DataFrame, model: str, omega_n: float) -> float:
+    """Narrowest width of a hip-width sweep with a stable cycle (nan if none)."""
+    g = df[(df.model == model) & np.isclose(df.omega_n_target, omega_n)]
+    g = g[np.isfinite(g.omega_min)]
+    return float(g.hip_width.min()) if len(g) else math.nan
