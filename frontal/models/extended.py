@@ -482,23 +482,87 @@ def from_fixed_hip(x5, params, omega, p):
     return np.array([l, th, 0.0, lsw, beta, ld, thd, 0.0, lswd, betad])
 
 
-def initial_state(params, omega, p):
-    """A section state to start the orbit search from.
+_SEEDS: dict = {}
+"""Converged section states per (params, packed parameters without T):
+``key -> list of (omega, state)``; :func:`initial_state` continues from the
+nearest one."""
 
-    The fixed-hip model's periodic orbit at the same omega (cheap: massless
-    legs), mapped by :func:`from_fixed_hip`; if that has no orbit, the static
-    upright posture with the swing leg at its mid-swing neutral length.
-    """
+SEED_FACTORS = (1.4, 1.3, 1.5, 1.2, 1.6, 1.1, 1.7, 1.0, 1.8)
+"""Where seeds are tried, in units of the paper's omega_n + omega_p."""
+
+
+def _ctx(params, omega, p):
+    from ..orbits import MapContext
+
+    q = np.array(p, dtype=float)
+    q[P_T] = 2.0 * math.pi / omega
+    return MapContext(model=MODEL, params=params, omega=omega, p=q)
+
+
+def _solve_at(params, omega, p, guess):
+    """Newton shooting at ``omega`` from ``guess``; the state or ``None``."""
+    from ..orbits import newton
+
+    x, res, status, it, J = newton(_ctx(params, omega, p), np.asarray(guess, dtype=float))
+    return x if status == st.OK else None
+
+
+def _seed(params, p):
+    """A first orbit: the fixed-hip cycle mapped by :func:`from_fixed_hip`, at a few omegas."""
     from ..orbits import periodic_orbit
 
-    try:
-        r = periodic_orbit(params, "fixed_hip", omega, multipliers=False)
-        if r.exists:
-            return from_fixed_hip(r.state, params, omega, p)
-    except Exception:  # pragma: no cover - fall back to the rough state
-        pass
-    ln = neutral_length(params.swing_fraction / 2, p)[0]
-    return np.array([params.equilibrium_length, 0.0, 0.0, ln, 0.0, 0, 0, 0, 0, 0.0])
+    base = params.natural_frequency + params.pendulum_frequency
+    for c in SEED_FACTORS:
+        om = c * base
+        try:
+            r = periodic_orbit(params, "fixed_hip", om, multipliers=False)
+        except Exception:  # pragma: no cover
+            continue
+        if not r.exists:
+            continue
+        x = _solve_at(params, om, p, from_fixed_hip(r.state, params, om, p))
+        if x is not None:
+            return om, x
+    return None
+
+
+def initial_state(params, omega, p, max_step=None):
+    """A section state to start the orbit search from (a converged orbit when possible).
+
+    The massive legs and free hips make the cycle differ much from the
+    fixed-hip one (the pelvis rolls at ~3 rad/s at mid-swing, the swing leg's
+    length lags its neutral length), so a mapped fixed-hip state converges
+    only near some frequencies. This function therefore (1) finds a seed
+    orbit once per parameter set (:func:`_seed`), (2) continues in omega from
+    the nearest converged orbit stored so far to ``omega`` (steps up to
+    ``max_step``, default 5 % of omega, halved on failure down to 0.5 %),
+    storing every converged orbit. Where the branch is lost on the way
+    (flight, ...) it returns the last converged state, so the caller's solve
+    at ``omega`` reports the failure.
+    """
+    key = (params, tuple(np.delete(np.asarray(p, dtype=float), P_T)))
+    seeds = _SEEDS.setdefault(key, [])
+    if not seeds:
+        s = _seed(params, p)
+        if s is None:
+            ln = neutral_length(params.swing_fraction / 2, p)[0]
+            return np.array([params.equilibrium_length, 0.0, 0.0, ln, 0.0, 0, 0, 0, 0, 0.0])
+        seeds.append(s)
+    om0, x = min(seeds, key=lambda s: abs(s[0] - omega))
+    h_max = 0.05 * omega if max_step is None else float(max_step)
+    h = h_max
+    while abs(omega - om0) > 1e-12:
+        step = math.copysign(min(h, abs(omega - om0)), omega - om0)
+        xn = _solve_at(params, om0 + step, p, x)
+        if xn is None:
+            h *= 0.5
+            if h < 0.005 * omega:
+                break
+            continue
+        om0, x = om0 + step, xn
+        seeds.append((om0, x))
+        h = min(h_max, 2 * h)
+    return x.copy()
 
 
 STATE_NAMES = ("l_st", "theta_a", "theta_h_st", "l_sw", "theta_h_sw",
