@@ -186,6 +186,26 @@ dominated by the adaptive integrator's noise (about rtol / step); see
 tests/test_core.py::test_multipliers_converge_as_tolerance_tightens."""
 
 
+def jacobian_variational(ctx: "MapContext", x):
+    """DP at ``x`` from the variational equations with saltation matrices.
+
+    Returns ``None`` when the model offers no variational integrator or the
+    half stride from ``x`` is not a walking step.
+    """
+    m = ctx.model
+    if m.integrate_variational is None:
+        return None
+    n = len(x)
+    ya = np.concatenate([np.asarray(x, float), np.eye(n).ravel()])
+    out = m.integrate_variational(ya, 0, ctx.psi0, ctx.p, 0.0, 0.5 * ctx.period, ctx.rtol,
+                                  ctx.atol, 1, False, MAX_STEPS)
+    ctx.nmaps += 1
+    ctx.nfev += int(out[7]) * (2 * n + 1)
+    if out[4] != 0 or out[5] != 1 or out[6] != 1 or out[2] != 0:
+        return None
+    return out[0][n:].reshape(n, n).copy()
+
+
 def _fd_steps(x):
     return FD_STEP * np.maximum(1.0, np.abs(x))
 
@@ -320,7 +340,7 @@ def describe(ctx: MapContext, x):
 
 def periodic_orbit(params: ModelParams, model="fixed_hip", omega: float = 20.0, guess=None,
                    method="newton", control=None, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL,
-                   tol=1e-10, multipliers=True, _jacobian=None) -> OrbitResult:
+                   tol=1e-10, multipliers=True, jacobian="auto", _jacobian=None) -> OrbitResult:
     """The symmetric period-one walking cycle at stride frequency ``omega``.
 
     Parameters
@@ -342,6 +362,10 @@ def periodic_orbit(params: ModelParams, model="fixed_hip", omega: float = 20.0, 
         Integrator tolerances.
     tol : float
         Residual max |P(x) - x| to reach.
+    jacobian : {"auto", "variational", "fd"}
+        How DP (and so the multipliers) is computed: variational equations
+        with saltation matrices, or central finite differences of the map.
+        ``"auto"`` takes the variational route where the model has one.
 
     Returns
     -------
@@ -365,8 +389,16 @@ def periodic_orbit(params: ModelParams, model="fixed_hip", omega: float = 20.0, 
     result = OrbitResult(model=m.name, omega=ctx.omega, params=params, state=x,
                          state_names=m.state_names, residual=res, multipliers=np.array([]),
                          status=status, iterations=it, method=method, control=control)
+    if jacobian not in ("auto", "variational", "fd"):
+        raise ValueError(f"jacobian must be 'auto', 'variational' or 'fd', got {jacobian!r}")
     if status == st.OK and multipliers:
-        J = jacobian_fd(ctx, x, central=True)
+        J = None
+        if jacobian in ("auto", "variational"):
+            if m.integrate_variational is None and jacobian == "variational":
+                raise ValueError(f"model {m.name!r} has no variational integrator; use 'fd'")
+            J = jacobian_variational(ctx, x)
+        if J is None and jacobian != "variational":
+            J = jacobian_fd(ctx, x, central=True)
         if J is None:
             result.status = st.NO_CONVERGENCE
         else:

@@ -149,8 +149,8 @@ def test_equal_k_over_m_gives_the_same_cycle(model):
     b = periodic_orbit(other, model, 20.0, guess=a.state)
     assert a.exists and b.exists
     assert np.allclose(a.state, b.state, atol=1e-8)
-    # multipliers come from finite differences: equal to their noise level (~1e-5)
-    assert abs(a.max_multiplier - b.max_multiplier) < 5e-5
+    # multipliers from the variational equations: equal to solver precision
+    assert abs(a.max_multiplier - b.max_multiplier) < 1e-7
 
 
 def test_equal_k_over_m_gives_the_same_min_frequency():
@@ -256,3 +256,34 @@ def test_derived_quantities():
     # paper eq. 4 <=> eq. 5: sqrt(k_hat) * omega_p = omega_n
     assert math.sqrt(p.dimensionless_stiffness) * p.pendulum_frequency == pytest.approx(
         p.natural_frequency)
+
+
+# ---------------------------------------------------------------- exact Jacobians
+@pytest.mark.parametrize("model,omega", [("fixed_hip", 18.0), ("fixed_ankle", 20.0)])
+def test_variational_jacobian_agrees_with_finite_differences(model, omega):
+    import frontal.orbits as O
+
+    r = periodic_orbit(BENCHMARK, model, omega, jacobian="variational")
+    ctx = MapContext.build(BENCHMARK, model, omega, rtol=1e-12, atol=1e-14)
+    J_var = O.jacobian_variational(ctx, r.state)
+    errs = []
+    for step in (1e-2, 1e-3, 1e-4):
+        old = O.FD_STEP
+        O.FD_STEP = step
+        try:
+            J_fd = O.jacobian_fd(ctx, r.state, central=True)
+        finally:
+            O.FD_STEP = old
+        errs.append(np.max(np.abs(J_fd - J_var)))
+    # central differences converge towards the variational Jacobian as the step shrinks
+    assert errs[1] < errs[0] and errs[2] < errs[1]
+    assert errs[2] < 1e-6
+
+
+@pytest.mark.parametrize("model,omega", [("fixed_hip", 18.0), ("fixed_ankle", 20.0)])
+def test_variational_multipliers_do_not_move_with_tolerance(model, omega):
+    a = periodic_orbit(BENCHMARK, model, omega, jacobian="variational")
+    b = periodic_orbit(BENCHMARK, model, omega, guess=a.state, jacobian="variational",
+                       rtol=1e-12, atol=1e-14)
+    assert np.max(np.abs(a.jacobian - b.jacobian)) < 1e-7
+    assert abs(a.max_multiplier - b.max_multiplier) < 1e-8

@@ -47,6 +47,9 @@ class Model:
         :func:`frontal.engine.integrate` specialised to this model's functions
         (cacheable by numba, see ``frontal.engine.SPECIALISED``); when
         ``None`` the generic engine is called with ``rhs, guards, reset``.
+    integrate_variational : callable or None
+        The same integrator on the state augmented with its sensitivity
+        matrix (:mod:`frontal.variational`), for exact Poincare Jacobians.
     """
 
     name: str
@@ -63,6 +66,7 @@ class Model:
     points: Callable | None = None
     forces: Callable | None = None
     integrate: Callable | None = None
+    integrate_variational: Callable | None = None
     tilt_name: str = "theta"
     description: str = ""
     extra: dict = field(default_factory=dict)

@@ -468,8 +468,9 @@ def default_gains(params, control=None):
 def from_fixed_hip(x5, params, omega, p):
     """Map a fixed-hip section state [l, th, l_dot, th_dot, l_sw] to this model's.
 
-    Hips at the locked posture (th_h_st = 0), swing leg vertical (gamma = 0),
-    swing leg rate from the massless-leg rule F = 0.
+    Stance hip at the locked posture (th_h_st = 0); swing leg vertical
+    (gamma = 0) for the LEVEL variant, parallel to the stance leg
+    (th_h_sw = 0) for LOCKED; swing leg rate from the massless-leg rule F = 0.
     """
     l, th, ld, thd, lsw = (float(v) for v in x5)
     phi_sw = params.swing_fraction / 2  # the swing leg is at mid-swing at the section
@@ -478,6 +479,8 @@ def from_fixed_hip(x5, params, omega, p):
     lswd = lnd + (p[P_K] / b * (ln - lsw) if b > 0 else 0.0)
     # the leg mass stretches the swing spring by m_L g / k (static)
     lsw = lsw + params.leg_mass_fraction * params.mass * GRAVITY / params.stiffness
+    if p[P_VARIANT] == LOCKED:
+        return np.array([l, th, 0.0, lsw, 0.0, ld, thd, 0.0, lswd, 0.0])
     beta, betad = -th, -thd
     return np.array([l, th, 0.0, lsw, beta, ld, thd, 0.0, lswd, betad])
 
@@ -496,7 +499,8 @@ def _ctx(params, omega, p):
 
     q = np.array(p, dtype=float)
     q[P_T] = 2.0 * math.pi / omega
-    return MapContext(model=MODEL, params=params, omega=omega, p=q)
+    model = MODEL_LOCKED if p[P_VARIANT] == LOCKED else MODEL
+    return MapContext(model=model, params=params, omega=omega, p=q)
 
 
 def _solve_at(params, omega, p, guess):
