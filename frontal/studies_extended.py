@@ -48,8 +48,13 @@ ACTIVE_CONTROL = {"fixed_hip": {"kp": 150.0}, "fixed_ankle": {"kp": 300.0}, "ext
 damping ratio 0.1; see :func:`frontal.models.extended.default_gains`)."""
 
 
-def stable_bands(params, model, control=None, max_bands=4, **kw):
+def stable_bands(params, model, control=None, max_bands=4, max_gap=0.25, **kw):
     """Stable frequency intervals, top down, by restarting the scan below each gap.
+
+    A further band counts only when the unstable gap above it is narrower
+    than ``max_gap`` x the lower edge of the band above (a restart with a
+    fresh initial state can land on an unrelated branch far below, e.g. a
+    stable fixed-hip cycle at 2.6-4.1 rad/s for the ``heavy_soft`` set).
 
     Returns
     -------
@@ -64,6 +69,8 @@ def stable_bands(params, model, control=None, max_bands=4, **kw):
         if not r.found:
             break
         upper = r.upper_edge if math.isfinite(r.upper_edge) else r.omega_max
+        if out and out[-1][0].omega - upper > max_gap * out[-1][0].omega:
+            break
         out.append((r, upper))
         if r.crossing in ("lost", "none"):
             break  # branch ended (flight, no orbit) or stable to the bottom

@@ -490,6 +490,11 @@ _SEEDS: dict = {}
 ``key -> list of (omega, state)``; :func:`initial_state` continues from the
 nearest one."""
 
+_NO_SEED: set = set()
+"""Keys for which no seed orbit was found."""
+_DEAD: dict = {}
+"""Frequencies where the continuation lost the branch, per key (not retried)."""
+
 SEED_FACTORS = (1.4, 1.3, 1.5, 1.2, 1.6, 1.1, 1.7, 1.0, 1.8)
 """Where seeds are tried, in units of the paper's omega_n + omega_p."""
 
@@ -546,13 +551,18 @@ def initial_state(params, omega, p, max_step=None):
     """
     key = (params, tuple(np.delete(np.asarray(p, dtype=float), P_T)))
     seeds = _SEEDS.setdefault(key, [])
+    dead = _DEAD.setdefault(key, [])
     if not seeds:
-        s = _seed(params, p)
+        s = None if key in _NO_SEED else _seed(params, p)
         if s is None:
+            _NO_SEED.add(key)  # do not search again for every omega
             ln = neutral_length(params.swing_fraction / 2, p)[0]
             return np.array([params.equilibrium_length, 0.0, 0.0, ln, 0.0, 0, 0, 0, 0, 0.0])
         seeds.append(s)
     om0, x = min(seeds, key=lambda s: abs(s[0] - omega))
+    for d in dead:  # the branch was already lost between om0 and omega
+        if (d - om0) * (omega - om0) > 0 and abs(d - om0) <= abs(omega - om0):
+            return x.copy()
     h_max = 0.05 * omega if max_step is None else float(max_step)
     h = h_max
     while abs(omega - om0) > 1e-12:
@@ -561,6 +571,7 @@ def initial_state(params, omega, p, max_step=None):
         if xn is None:
             h *= 0.5
             if h < 0.005 * omega:
+                dead.append(om0 + step)
                 break
             continue
         om0, x = om0 + step, xn
