@@ -4,11 +4,42 @@ Reproduces Karunanayaka & Rezazadeh, "Estimation of Minimum Stride Frequency
 for the Frontal Plane Stability of Bipedal Systems". Conventions:
 ``shared/MODEL_NOTES.md`` (summarised in the book's Models chapter).
 """
+import types
+
+from . import predict
 from .params import BENCHMARK, GRAVITY, ModelParams
 from .models import MODEL_NAMES, get_model
 from .orbits import OrbitResult, periodic_orbit
+from .search import MinFrequencyResult, min_hip_width, min_stride_frequency
+from . import simulate, sweep  # noqa: E402
+from .simulate import Trajectory
+from .sweep import map_points
+
+
+class _CallableModule(types.ModuleType):
+    """A module that is also its main function: ``frontal.simulate(...)`` and
+    ``frontal.simulate.Trajectory``, ``frontal.sweep(...)`` and
+    ``frontal.sweep.map_points`` both work, and ``import frontal.sweep as s``
+    still gives the module."""
+
+    def __call__(self, *args, **kwargs):
+        return getattr(self, self.__name__.rsplit(".", 1)[1])(*args, **kwargs)
+
+
+simulate.__class__ = _CallableModule
+sweep.__class__ = _CallableModule
 
 __version__ = "0.1.0"
 
-__all__ = ["ModelParams", "BENCHMARK", "GRAVITY", "MODEL_NAMES", "get_model",
-           "periodic_orbit", "OrbitResult", "__version__"]
+
+def stability_map(params, model="fixed_hip", omegas=None, **kw):
+    """Stride frequency x one parameter map (see :func:`frontal.maps.stability_map`)."""
+    from .maps import stability_map as _map
+
+    return _map(params, model, omegas, **kw)
+
+
+__all__ = ["ModelParams", "BENCHMARK", "GRAVITY", "MODEL_NAMES", "get_model", "predict",
+           "periodic_orbit", "OrbitResult", "min_stride_frequency", "MinFrequencyResult",
+           "min_hip_width", "simulate", "Trajectory", "sweep", "map_points", "stability_map",
+           "__version__"]
