@@ -408,8 +408,8 @@ def reference_min_stride_frequency(params: ModelParams, model="fixed_hip", contr
     MinFrequencyResult
     """
     def orbit_fn(params_, model_, omega, guess=None, _jacobian=None, control=None, **okw):
-        okw.pop("rtol", None)
-        okw.pop("atol", None)
+        # the search's engine-only options (rtol/atol of the engine, jacobian=...) are dropped
+        okw = {k: v for k, v in okw.items() if k in ("tol", "multipliers")}
         return reference_orbit(params_, model_, omega, guess=guess, method=method,
                                control=control, integrator=integrator, rtol=rtol, atol=atol,
                                _jacobian=_jacobian if method == "newton" else None, **okw)
