@@ -166,10 +166,15 @@ def section_search(model, quick, label, full_reference=True):
     wall_e = CPU_TIMES["wall"]
     rows = [["engine", fmt_t(t_e), "measured", res_e.nmaps, n_solves, "1",
              f"{res_e.omega:.4f}"]]
+    t_e9, res_e9 = timeit(lambda: min_stride_frequency(BENCHMARK, model, rtol=1e-9, atol=1e-11),
+                          3 if quick else 7)
+    rows.append(["engine, rtol 1e-9 / atol 1e-11", fmt_t(t_e9), "measured", res_e9.nmaps, "-",
+                 f"{t_e9 / t_e:.2f}x", f"{res_e9.omega:.4f}"])
     t_warm_e, _ = timeit(lambda: periodic_orbit(
         BENCHMARK, model, OMEGA, guess=periodic_orbit(BENCHMARK, model, OMEGA + 0.5).state), 1)
     out = {"search_engine": t_e, "search_engine_wall": wall_e, "search_solves": n_solves,
-           "search_maps": res_e.nmaps}
+           "search_maps": res_e.nmaps, "search_engine_1e9": t_e9,
+           "omega_gap_1e9": abs(res_e9.omega - res_e.omega)}
     if full_reference and not quick:
         t_s, res_s = timeit(lambda: reference_min_stride_frequency(BENCHMARK, model), 1)
         rows.append(["scipy reference (DOP853 + Newton)", fmt_t(t_s), "measured (full search)",
@@ -314,6 +319,9 @@ def main(argv=None):
     e = out["search_engine"]
     checks = [
         ("min_stride_frequency, engine, one core", fmt_t(e), "< 0.2 s", e < 0.2),
+        ("  same, engine at rtol 1e-9 (omega_min change "
+         f"{out['omega_gap_1e9']:.1e} rad/s)", fmt_t(out["search_engine_1e9"]), "< 0.2 s",
+         out["search_engine_1e9"] < 0.2),
         ("paper's route / engine", f"{out['search_paper'] / e:.0f}x", ">= 100x",
          out["search_paper"] / e >= 100),
         ("scipy reference / engine", f"{out['search_scipy'] / e:.0f}x", ">= 20x",
