@@ -254,31 +254,39 @@ def assess_width_sensitivity(sens, thresholds=None):
 
 
 def assess_fixed_ankle_width(df):
-    """C6: fixed ankle, sensitivity at narrow widths, rising omega_min at wide hips for high omega_n."""
+    """C6: fixed ankle, sensitive at narrow widths; omega_min rising at wide hips for high omega_n.
+
+    Narrow-width sensitivity: -d ln(omega_min)/dw (per m) over the narrowest
+    pair of stable widths (positive when narrowing raises omega_min),
+    compared with the median |d ln(omega_min)/dw| over all neighbouring pairs.
+    """
     a = df[df.model == "fixed_ankle"]
-    sens, slopes = {}, {}
+    narrow, typical, slopes = {}, {}, {}
     for wn, g in a.groupby("omega_n_target"):
         g = g.dropna(subset=["omega_min"]).sort_values("hip_width")
         if len(g) < 4:
-            sens[wn] = (math.nan, math.nan)
-            slopes[wn] = math.nan
+            narrow[wn] = typical[wn] = slopes[wn] = math.nan
             continue
-        dw = np.diff(g.hip_width.to_numpy())
-        dy = np.diff(g.omega_min.to_numpy()) / g.omega_min.to_numpy()[:-1] / dw
-        sens[wn] = (float(dy[0]), float(np.median(dy[len(dy) // 2:])))
-        wide = g[g.hip_width >= g.hip_width.max() - 0.1]
+        w = g.hip_width.to_numpy()
+        y = np.log(g.omega_min.to_numpy())
+        d = np.diff(y) / np.diff(w)
+        narrow[wn] = float(-d[0])
+        typical[wn] = float(np.median(np.abs(d)))
+        wide = g[g.hip_width >= g.hip_width.max() - 0.1 - 1e-9]
         slopes[wn] = float(np.polyfit(wide.hip_width, wide.omega_min, 1)[0])
-    wns = sorted(sens)
+    wns = sorted(narrow)
     lo, hi = wns[0], wns[-1]
-    narrow_ok = all(np.isfinite(sens[w][0]) and abs(sens[w][0]) > abs(sens[w][1]) for w in wns)
-    wide_ok = np.isfinite(slopes[hi]) and slopes[hi] > 0 and slopes[hi] > slopes[lo]
+    narrow_ok = all(np.isfinite(narrow[w]) and narrow[w] > 0 and narrow[w] > typical[w]
+                    for w in wns)
+    wide_ok = bool(np.isfinite(slopes[hi]) and slopes[hi] > 0 and slopes[hi] > slopes[lo])
     v = "reproduced" if narrow_ok and wide_ok else ("partly" if narrow_ok or wide_ok else "not")
-    ours = "; ".join(f"ω_n = {w:g}: narrowest-pair sensitivity {fmt(100 * sens[w][0], 2)} %/m vs "
-                     f"wide {fmt(100 * sens[w][1], 2)} %/m, slope at wide hips "
-                     f"{fmt(slopes[w], 2)} rad/s per m" for w in wns)
-    return _row("C6", ours, "—", v, "reproduced: at both ω_n the relative change per metre "
-                "at the narrowest stable pair exceeds the wide-hip median, and at the higher "
-                "ω_n ω_s,min rises with w over the widest 0.1 m (more than at the lower ω_n)")
+    ours = "; ".join(f"ω_n = {w:g}: narrowing at the narrowest stable pair raises ω_s,min by "
+                     f"{fmt(100 * narrow[w], 2)} %/m (median |change| {fmt(100 * typical[w], 2)} %/m), "
+                     f"slope over the widest 0.1 m {fmt(slopes[w], 2)} rad/s per m" for w in wns)
+    return _row("C6", ours, "—", v, "reproduced: at both ω_n narrowing the hips at the "
+                "narrowest stable pair raises ω_s,min faster than the median rate, and at the "
+                "higher ω_n ω_s,min rises with w over the widest 0.1 m, more steeply than at "
+                "the lower ω_n; partly: one of the two")
 
 
 def assess_threshold_order(thr_models):
