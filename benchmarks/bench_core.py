@@ -180,13 +180,13 @@ def section_search(model, quick, label, full_reference=True):
         rows.append(["scipy reference (DOP853 + Newton)", fmt_t(t_s), "measured (full search)",
                      res_s.nmaps, n_solves, f"{t_s / t_e:.0f}x", f"{res_s.omega:.4f}"])
     else:
-        ref = ReferenceMap.build(BENCHMARK, model, OMEGA)
-        x = periodic_orbit(BENCHMARK, model, OMEGA).state
-        t_map, _ = timeit(lambda: ref(x), 5)
-        t_s = t_map * res_e.nmaps
+        warm = periodic_orbit(BENCHMARK, model, OMEGA + 0.5)
+        t_orb_s, r_orb_s = timeit(lambda: reference_orbit(BENCHMARK, model, OMEGA,
+                                                          guess=warm.state), 1)
+        t_s = t_orb_s * n_solves
         rows.append(["scipy reference (DOP853 + Newton)", fmt_t(t_s),
-                     f"estimated: {fmt_t(t_map)}/map x {res_e.nmaps} maps", res_e.nmaps,
-                     n_solves, f"{t_s / t_e:.0f}x", "-"])
+                     f"estimated: {fmt_t(t_orb_s)}/orbit ({r_orb_s.nmaps} maps) x {n_solves} "
+                     "solves", r_orb_s.nmaps * n_solves, n_solves, f"{t_s / t_e:.0f}x", "-"])
     out["search_scipy"] = t_s
     t_orb, r_orb = paper_orbit_cost(model)
     t_p = t_orb * n_solves
