@@ -203,8 +203,7 @@ def section_search(model, quick, label, full_reference=True):
 
 
 def synthetic_row(i, rng):
-    from frontal.search import MinFrequencyResult  # noqa: F401 (fields of to_dict)
-
+    """A row shaped like ``sweep``'s (ModelParams fields + MinFrequencyResult.to_dict())."""
     p = BENCHMARK.replace(stiffness=float(rng.uniform(5e3, 3e4)),
                           mass=float(rng.uniform(40, 120)))
     row = p.to_dict()

@@ -380,11 +380,11 @@ def sweep(params_list, model="fixed_hip", executor=None, progress=True, checkpoi
         ``crossing``, ``reason``, ...), ``ok`` (False when the point raised;
         ``reason`` then says why) and ``time_s``.
     """
-    from .models import canonical_name
+    from .models import Model, canonical_name
 
     mp_kw = {k: kwargs.pop(k) for k in ("batch_size", "checkpoint_interval", "desc",
                                          "max_pending") if k in kwargs}
-    model = canonical_name(model)
+    model = model.name if isinstance(model, Model) else canonical_name(model)
     func = functools.partial(min_frequency_row, model=model, kwargs=kwargs)
     meta = {"task": "min_stride_frequency", "model": model, "kwargs": repr(sorted(kwargs.items()))}
     mp_kw.setdefault("desc", f"omega_min {model}")
