@@ -278,15 +278,20 @@ def assess_fixed_ankle_width(df):
     lo, hi = wns[0], wns[-1]
     narrow_ok = all(np.isfinite(narrow[w]) and narrow[w] > 0 and narrow[w] > typical[w]
                     for w in wns)
-    wide_ok = bool(np.isfinite(slopes[hi]) and slopes[hi] > 0 and slopes[hi] > slopes[lo])
-    v = "reproduced" if narrow_ok and wide_ok else ("partly" if narrow_ok or wide_ok else "not")
+    # "unlike models with lower natural frequencies": no rise at the lower omega_n
+    wide_ok = bool(np.isfinite(slopes[hi]) and slopes[hi] > 0 and
+                   np.isfinite(slopes[lo]) and slopes[lo] <= 0)
+    wide_partly = bool(np.isfinite(slopes[hi]) and slopes[hi] > 0 and slopes[hi] > slopes[lo])
+    v = ("reproduced" if narrow_ok and wide_ok else
+         "partly" if narrow_ok or wide_ok or wide_partly else "not")
     ours = "; ".join(f"ω_n = {w:g}: narrowing at the narrowest stable pair raises ω_s,min by "
                      f"{fmt(100 * narrow[w], 2)} %/m (median |change| {fmt(100 * typical[w], 2)} %/m), "
                      f"slope over the widest 0.1 m {fmt(slopes[w], 2)} rad/s per m" for w in wns)
     return _row("C6", ours, "—", v, "reproduced: at both ω_n narrowing the hips at the "
-                "narrowest stable pair raises ω_s,min faster than the median rate, and at the "
-                "higher ω_n ω_s,min rises with w over the widest 0.1 m, more steeply than at "
-                "the lower ω_n; partly: one of the two")
+                "narrowest stable pair raises ω_s,min faster than the median rate, and over the "
+                "widest 0.1 m ω_s,min rises with w at the higher ω_n but not at the lower one "
+                "('unlike models with lower natural frequencies'); partly: one of the two, or "
+                "a rise at both ω_n that is steeper at the higher one")
 
 
 def assess_threshold_order(thr_models):
