@@ -135,8 +135,11 @@ def cmd_min_frequency(a):
 def cmd_design(a):
     from .design import design_table
 
+    from .models import MODEL_NAMES, canonical_name
+
     p = _params(a)
-    df = design_table(p, control=_control(a))
+    models = MODEL_NAMES if a.models == "all" else [canonical_name(m) for m in a.models.split(",")]
+    df = design_table(p, control=_control(a), models=models)
     if a.json:
         print(df.to_json(orient="records", indent=2))
     else:
@@ -155,6 +158,8 @@ def build_parser():
     mf.add_argument("--resolution", type=float, default=0.01, help="rad/s, 0.01")
     d = sub.add_parser("design", help="stable band and margins for all three models")
     _add_params(d, models=False)
+    d.add_argument("--models", default="all",
+                   help="comma-separated models (default all: fixed-hip,fixed-ankle,extended)")
     r = sub.add_parser("reproduce", help="rerun book chapters (papermill) and build the book",
                        add_help=False)
     r.add_argument("rest", nargs=argparse.REMAINDER)

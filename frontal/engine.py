@@ -64,7 +64,7 @@ def _dense(y_old, h, K, P, x, out):
         out[i] = y_old[i] + h * acc
 
 
-@njit(cache=True)
+@njit  # not cached: numba cannot cache functions taking functions (see below)
 def integrate(rhs, guards, reset, y0, phase0, psi0, p, t0, t1, rtol, atol,
               max_touchdowns, record, max_steps):
     """Integrate the hybrid system from ``t0`` to ``t1``.
@@ -275,13 +275,16 @@ def integrate(rhs, guards, reset, y0, phase0, psi0, p, t0, t1, rtol, atol,
 # it in which rhs/guards/reset are module globals; that copy is cached on disk.
 # ``python -m frontal.engine`` rewrites the copies; a test checks they are current.
 # ---------------------------------------------------------------------------
-SPECIALISED = {"rigid": "frontal/models/_engine_rigid.py"}
+SPECIALISED = {"rigid": "frontal/models/_engine_rigid.py",
+               "extended": "frontal/models/_engine_extended.py"}
 
 
 def _bind(src: str, calls: dict, name: str | None = None) -> str:
     """Drop the leading function-valued parameters and rename the calls."""
     import re
 
+    src = src.replace("@njit  # not cached: numba cannot cache functions taking functions "
+                      "(see below)", "@njit(cache=True)")
     src = re.sub(r"def (\w+)\((?:(?:rhs|guards|reset), )+",
                  lambda m: f"def {name or m.group(1)}(", src, count=1)
     for old, new in calls.items():
