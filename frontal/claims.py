@@ -199,7 +199,8 @@ def assess_mass(df):
 def assess_inertia(df):
     """C2 from the inertia sweep (curves 'no inertia' / 'r_g = 0.3 m'), per model."""
     worst, mean = {}, {}
-    for m, g in df.groupby("model"):
+    for (m, w), g in df.groupby(["model", "hip_width"]):
+        m = f"{m}, w = {w:g} m"
         a = g[g.gyration_radius == 0].set_index("mass").omega_min
         b = g[g.gyration_radius > 0].set_index("mass").omega_min
         r = (100 * (b - a) / a).dropna()
@@ -210,25 +211,29 @@ def assess_inertia(df):
     ours = "; ".join(f"{m.replace('_', ' ')}: largest change {fmt(worst[m], 2)} % "
                      f"(mean {fmt(mean[m], 2)} %)" for m in worst)
     return _row("C2", ours, ", ".join(f"{fmt(worst[m], 2)} %" for m in worst), v,
-                "per model: 'nearly identical' if |change| <= 2 % at every mass; reproduced "
-                "when both models meet it, partly when one does")
+                "per model and hip width: 'nearly identical' if |change| <= 2 % at every mass; "
+                "reproduced when every row meets it, partly when some do")
 
 
 def assess_doubling(d):
     """C3 from :func:`frontal.studies.doubling_effect`, per model."""
     parts, vs = [], []
-    for m, g in d.groupby("model"):
+    if "hip_width" not in d:
+        d = d.assign(hip_width=math.nan)
+    for (m, w), g in d.groupby(["model", "hip_width"], dropna=False):
+        m = f"{m}, w = {w:g} m"
         r = g.rise_pct.to_numpy()
         med = float(np.median(r))
         vs.append(in_range(med, 30, 40, slack=1.0))
         parts.append(f"{m.replace('_', ' ')}: median {fmt(med, 3)} % (range "
                      f"{fmt(float(r.min()), 3)}–{fmt(float(r.max()), 3)} %, {r.size} pairs)")
-    meds = d.groupby("model").rise_pct.median()
+    meds = d.groupby(["model", "hip_width"], dropna=False).rise_pct.median()
     return _row("C3", "; ".join(parts) if parts else "n/a",
                 ", ".join(f"{fmt(v - 35, 2)}" for v in meds) + " points from the middle of 30–40 %",
                 combine(vs) if vs else "not",
-                "per model, the median rise over all (k, 2k) pairs: reproduced inside 30–40 %, "
-                "partly within 20–50 %; the claim says 'all models', so both must be reproduced")
+                "per model and hip width, the median rise over all (k, 2k) pairs: reproduced "
+                "inside 30–40 %, partly within 20–50 %; the claim says 'all models', so every "
+                "row must be reproduced for a full reproduction")
 
 
 def assess_width_sensitivity(sens, thresholds=None):

@@ -104,12 +104,15 @@ def one_parameter_sweep(base: ModelParams, field: str, values, curves: dict,
     """omega_s,min against ``field`` for several curves.
 
     ``curves`` maps a curve label to a dict of parameter changes applied to
-    ``base`` (for example ``{"k = 10 kN/m": {"stiffness": 1e4}}``).
+    ``base`` (for example ``{"k = 10 kN/m": {"stiffness": 1e4}}``); a
+    ``"_models"`` entry restricts that curve to some models.
     """
     frames = []
     for label, changes in curves.items():
+        changes = dict(changes)
+        only = changes.pop("_models", None)
         ps = [base.replace(**{**changes, field: v}) for v in values]
-        df = sweep_models(ps, models, resolution)
+        df = sweep_models(ps, [m for m in models if only is None or m in only], resolution)
         df["curve"] = label
         frames.append(df)
     return pd.concat(frames, ignore_index=True)
@@ -128,7 +131,8 @@ def doubling_effect(df: pd.DataFrame, field: str = "stiffness") -> pd.DataFrame:
             w = 2 * v
             hit = [u for u in s.index if math.isclose(u, w, rel_tol=1e-9)]
             if hit and np.isfinite(s[v]) and np.isfinite(s[hit[0]]):
-                rows.append({"model": model, "curve": curve, field: v, f"{field}_x2": w,
+                rows.append({"model": model, "curve": curve, "hip_width": g.hip_width.iloc[0],
+                             field: v, f"{field}_x2": w,
                              "omega_low": s[v], "omega_high": s[hit[0]],
                              "rise_pct": 100 * (s[hit[0]] / s[v] - 1)})
     return pd.DataFrame(rows)
@@ -295,13 +299,18 @@ VARIANTS = {
 
 
 def convention_sensitivity(base: ModelParams, variants=VARIANTS, omega_ns=(11.0, 16.0),
-                           models=MODELS, thresholds=True) -> pd.DataFrame:
-    """omega_s,min (both models) and the fixed-hip threshold width under each variant."""
+                           models=MODELS, thresholds=True, widths=None) -> pd.DataFrame:
+    """omega_s,min (both models) and the fixed-hip threshold width under each variant.
+
+    ``widths`` optionally maps a model to the hip width (m) it runs at.
+    """
     rows = []
+    widths = widths or {}
     for name, changes in variants.items():
         for wn in omega_ns:
-            p = base.replace(**changes).with_natural_frequency(wn, keep="stiffness")
+            p0 = base.replace(**changes).with_natural_frequency(wn, keep="stiffness")
             for m in models:
+                p = p0.replace(hip_width=widths.get(m, p0.hip_width))
                 r = min_stride_frequency(p, m)
                 rows.append({"variant": name, "model": m, "omega_n": wn,
                              "hip_width": p.hip_width, **{f: getattr(p, f) for f in changes},
@@ -317,6 +326,23 @@ def convention_sensitivity(base: ModelParams, variants=VARIANTS, omega_ns=(11.0,
 # --------------------------------------------------------------------------
 # chapter entry points: grids (full / quick) + cache
 # --------------------------------------------------------------------------
+NARROW_WIDTH = 0.36
+"""Extra fixed-ankle curves of the one-parameter sweeps use this width (m): at
+0.54 m the fixed-ankle stable band ends where the cycle is lost rather than
+at a multiplier crossing (chapter 5), while at 0.36 m it ends at a flip, as
+in the fixed-hip model. The fixed hip has no stable cycle at 0.36 m for
+omega_n below about 14 rad/s."""
+
+
+def _with_narrow(curves: dict) -> dict:
+    """``curves`` plus a fixed-ankle-only copy of each at :data:`NARROW_WIDTH`."""
+    out = dict(curves)
+    for label, ch in curves.items():
+        out[f"{label}, w = {NARROW_WIDTH:g} m"] = {**ch, "hip_width": NARROW_WIDTH,
+                                                  "_models": ["fixed_ankle"]}
+    return out
+
+
 SWEEP_BASE = BENCHMARK.replace(hip_width=0.54)
 """Base of the one-parameter sweeps (chapters 3, 4, 6): the benchmark with
 w = 0.54 m, the top of the paper's width range. The paper does not give the
@@ -342,11 +368,12 @@ def mass_study(recompute=False, quick=False):
     curves = {f"k = {k / 1e3:g} kN/m": {"stiffness": k} for k in (8e3, 10e3, 14e3)}
     if quick:
         curves = dict(list(curves.items())[1:2])
+    curves = _with_narrow(curves)
     p = {"base": SWEEP_BASE, "masses": masses, "curves": curves, "models": MODELS}
     mass = _cached("mass_sweep", p, lambda: one_parameter_sweep(
         SWEEP_BASE, "mass", masses, curves), recompute, quick)
-    icurves = {"no inertia (r_g = 0)": {"gyration_radius": 0.0},
-               "r_g = 0.3 m": {"gyration_radius": 0.3}}
+    icurves = _with_narrow({"no inertia (r_g = 0)": {"gyration_radius": 0.0},
+                            "r_g = 0.3 m": {"gyration_radius": 0.3}})
     pi = {"base": SWEEP_BASE, "masses": masses, "curves": icurves, "models": MODELS}
     inertia = _cached("inertia_sweep", pi, lambda: one_parameter_sweep(
         SWEEP_BASE, "mass", masses, icurves), recompute, quick)
@@ -359,6 +386,7 @@ def stiffness_study(recompute=False, quick=False):
     curves = {f"m = {m:g} kg": {"mass": m} for m in (60.0, 80.0, 100.0)}
     if quick:
         curves = dict(list(curves.items())[1:2])
+    curves = _with_narrow(curves)
     p = {"base": SWEEP_BASE, "stiffness": ks, "curves": curves, "models": MODELS}
     return {"stiffness": _cached("stiffness_sweep", p, lambda: one_parameter_sweep(
         SWEEP_BASE, "stiffness", ks, curves), recompute, quick)}
@@ -401,6 +429,7 @@ def leg_length_study(recompute=False, quick=False):
               "m = 100 kg, k = 8 kN/m": {"mass": 100.0, "stiffness": 8e3}}
     if quick:
         curves = dict(list(curves.items())[:1])
+    curves = _with_narrow(curves)
     p = {"base": SWEEP_BASE, "leg_lengths": l0s, "curves": curves, "models": MODELS}
     return {"leg_length": _cached("leg_length_sweep", p, lambda: one_parameter_sweep(
         SWEEP_BASE, "leg_length", l0s, curves), recompute, quick)}
@@ -433,9 +462,11 @@ def convention_study(recompute=False, quick=False):
     variants = ({k: VARIANTS[k] for k in ("baseline", "sinusoid profile")} if quick
                 else VARIANTS)
     wns = (14.0,) if quick else (11.0, 16.0)
-    p = {"base": SWEEP_BASE, "variants": variants, "omega_ns": list(wns), "models": MODELS}
+    widths = {"fixed_hip": SWEEP_BASE.hip_width, "fixed_ankle": NARROW_WIDTH}
+    p = {"base": SWEEP_BASE, "variants": variants, "omega_ns": list(wns), "models": MODELS,
+         "widths": widths}
     return _cached("conventions", p, lambda: convention_sensitivity(
-        SWEEP_BASE, variants, wns), recompute, quick)
+        SWEEP_BASE, variants, wns, widths=widths), recompute, quick)
 
 
 def branch_study(recompute=False, quick=False):
