@@ -111,3 +111,20 @@ def test_reference_min_stride_frequency_matches_engine():
     import frontal.search as search
     from frontal.orbits import periodic_orbit as engine_orbit
     assert search.periodic_orbit is engine_orbit
+
+
+@pytest.mark.parametrize("model,kp", [("fixed_hip", 150.0), ("fixed_ankle", 300.0)])
+def test_maps_agree_with_active_stance_control(model, kp):
+    """The PD gains reach the reference route too (the controlled cycle differs from the passive one)."""
+    control = {"kp": kp}
+    r = periodic_orbit(BENCHMARK, model, OMEGA, control=control)
+    passive = periodic_orbit(BENCHMARK, model, OMEGA)
+    assert r.exists
+    assert np.max(np.abs(r.state - passive.state)) > 1e-4
+    ctx = MapContext.build(BENCHMARK, model, OMEGA, control=control)
+    ref = ReferenceMap.build(BENCHMARK, model, OMEGA, control=control)
+    x = r.state + PERTURB
+    ye, se = ctx(x)
+    yr, sr = ref(x)
+    assert se == sr == st.OK
+    np.testing.assert_allclose(yr, ye, rtol=0, atol=1e-7)
