@@ -97,14 +97,21 @@ def sweep_plot(ax, df, x, xlabel, by="curve", y="omega_min", xscale=1.0, predict
     walking cycle (``crossing == "lost"``), not by a multiplier leaving the unit circle.
     """
     any_lost = False
-    for i, (label, g) in enumerate(df.groupby(by, sort=False)):
+    bases = []
+    for label, g in df.groupby(by, sort=False):
+        # "<curve>, w = ... m" variants share their curve's colour, dashed
+        base, _, variant = str(label).partition(", w = ")
+        if base not in bases:
+            bases.append(base)
+        i = bases.index(base)
         g = g.sort_values(x)
-        ax.plot(g[x] * xscale, g[y], marker + "-", ms=4, color=f"C{i}", label=str(label))
+        ax.plot(g[x] * xscale, g[y], marker + ("--" if variant else "-"), ms=4, color=f"C{i}",
+                label=str(label))
         if "crossing" in g:
             lost = g[g.crossing == "lost"]
             ax.plot(lost[x] * xscale, lost[y], marker, ms=6, mfc="white", color=f"C{i}")
             any_lost = any_lost or len(lost) > 0
-        if prediction:
+        if prediction and not variant:
             ax.plot(g[x] * xscale, g["omega_pred"], ":", color=f"C{i}", lw=1)
     if prediction:
         ax.plot([], [], "k:", lw=1, label=r"paper eq. 5: $\omega_n+\omega_p$")
@@ -114,7 +121,7 @@ def sweep_plot(ax, df, x, xlabel, by="curve", y="omega_min", xscale=1.0, predict
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=6)
     return ax
 
 
@@ -180,7 +187,6 @@ def multiplier_plot(ax, branches, models=("fixed_hip", "fixed_ankle")):
     ax.axhline(1, color="k", lw=0.8)
     ax.set_xlabel(r"stride frequency $\omega_s$ (rad/s)")
     ax.set_ylabel(r"largest Floquet multiplier $|\mu|_{\max}$")
-    ax.set_yscale("log")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     return ax
