@@ -340,7 +340,8 @@ def describe(ctx: MapContext, x):
 
 def periodic_orbit(params: ModelParams, model="fixed_hip", omega: float = 20.0, guess=None,
                    method="newton", control=None, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL,
-                   tol=1e-10, multipliers=True, jacobian="auto", _jacobian=None) -> OrbitResult:
+                   tol=1e-10, multipliers=True, jacobian="auto", describe_orbit=True,
+                   _jacobian=None) -> OrbitResult:
     """The symmetric period-one walking cycle at stride frequency ``omega``.
 
     Parameters
@@ -366,6 +367,8 @@ def periodic_orbit(params: ModelParams, model="fixed_hip", omega: float = 20.0, 
         How DP (and so the multipliers) is computed: variational equations
         with saltation matrices, or central finite differences of the map.
         ``"auto"`` takes the variational route where the model has one.
+    describe_orbit : bool
+        Fill ``durations`` and ``step_width`` (two more flows; searches skip it).
 
     Returns
     -------
@@ -405,7 +408,7 @@ def periodic_orbit(params: ModelParams, model="fixed_hip", omega: float = 20.0, 
             mu = np.linalg.eigvals(J)
             result.multipliers = mu[np.argsort(-np.abs(mu))]
             result.jacobian = J
-    if result.status == st.OK:
+    if result.status == st.OK and describe_orbit:
         result.durations, result.step_width = describe(ctx, x)
     result.nmaps = ctx.nmaps
     return result

@@ -141,7 +141,7 @@ def min_stride_frequency(params: ModelParams, model="fixed_hip", control=None,
     if not (0 < omega_min < omega_max):
         raise ValueError(f"need 0 < omega_min < omega_max, got {omega_min!r}, {omega_max!r}")
     step = omega_max / 60 if step is None else float(step)
-    kw = {"control": control}
+    kw = {"control": control, "describe_orbit": False}
     if rtol is not None:
         kw["rtol"] = rtol
     if atol is not None:
@@ -226,6 +226,12 @@ def min_stride_frequency(params: ModelParams, model="fixed_hip", control=None,
         upper = b_.omega
 
     branch = pd.DataFrame(rows).sort_values("omega", ascending=False, ignore_index=True)
+    if hi.exists:  # durations and step width for the reported edge orbit only
+        from .orbits import MapContext, describe
+
+        ctx = MapContext.build(params, model, hi.omega, control,
+                               **{k: v for k, v in kw.items() if k in ("rtol", "atol")})
+        hi.durations, hi.step_width = describe(ctx, hi.state)
     return MinFrequencyResult(model.name, params, hi.omega, (lo_omega, hi.omega), crossing,
                               reason, hi, upper, omega_max, branch, control, nmaps)
 
