@@ -159,7 +159,14 @@ def combine(verdicts):
 # ---------------------------------------------------------------------------
 # assessments: study tables -> ledger rows (criteria stated in each row)
 # ---------------------------------------------------------------------------
-def _row(cid, ours, difference, verdict, criterion, paper=None):
+def row(cid, ours, difference, verdict, criterion, paper=None) -> dict:
+    """One ledger row for :func:`record` (``paper`` defaults to the paper's figure in :data:`CLAIMS`).
+
+    For example, a chapter on the extended model records
+    ``claims.record([claims.row("C15", "...", "...", "partly", "...")], "10_extended", quick=quick)``.
+    """
+    if verdict not in VERDICTS:
+        raise ValueError(f"verdict must be one of {VERDICTS}, got {verdict!r}")
     paper = paper or dict((c[0], c[3]) for c in CLAIMS)[cid]
     return {"id": cid, "paper": paper, "ours": ours, "difference": difference,
             "verdict": verdict, "criterion": criterion}
@@ -191,7 +198,7 @@ def assess_mass(df):
         nonlin += bool(np.isfinite(p) and p < 0.05)
     v = ("reproduced" if n and dec == n and nonlin == n else
          "partly" if n and dec == n else "not")
-    return _row("C1", f"decreasing in {dec}/{n} curves; quadratic term significant in {nonlin}/{n}",
+    return row("C1", f"decreasing in {dec}/{n} curves; quadratic term significant in {nonlin}/{n}",
                 "—", v, "reproduced: every curve strictly decreasing and its quadratic OLS term "
                 "significant (p < 0.05); partly: decreasing only")
 
@@ -210,7 +217,7 @@ def assess_inertia(df):
     v = "reproduced" if all(ok.values()) else ("partly" if any(ok.values()) else "not")
     ours = "; ".join(f"{m.replace('_', ' ')}: largest change {fmt(worst[m], 2)} % "
                      f"(mean {fmt(mean[m], 2)} %)" for m in worst)
-    return _row("C2", ours, ", ".join(f"{fmt(worst[m], 2)} %" for m in worst), v,
+    return row("C2", ours, ", ".join(f"{fmt(worst[m], 2)} %" for m in worst), v,
                 "per model and hip width: 'nearly identical' if |change| <= 2 % at every mass; "
                 "reproduced when every row meets it, partly when some do")
 
@@ -228,7 +235,7 @@ def assess_doubling(d):
         parts.append(f"{m.replace('_', ' ')}: median {fmt(med, 3)} % (range "
                      f"{fmt(float(r.min()), 3)}–{fmt(float(r.max()), 3)} %, {r.size} pairs)")
     meds = d.groupby(["model", "hip_width"], dropna=False).rise_pct.median()
-    return _row("C3", "; ".join(parts) if parts else "n/a",
+    return row("C3", "; ".join(parts) if parts else "n/a",
                 ", ".join(f"{fmt(v - 35, 2)}" for v in meds) + " points from the middle of 30–40 %",
                 combine(vs) if vs else "not",
                 "per model and hip width, the median rise over all (k, 2k) pairs: reproduced "
@@ -251,7 +258,7 @@ def assess_width_sensitivity(sens, thresholds=None):
             if thresholds is not None:
                 ours += f": threshold {fmt(thresholds.get(wn, math.nan), 3)} m"
             ours += ")"
-        rows.append(_row(cid, ours, f"narrow {fmt(narrow - paper[wn][0], 2)}, wide "
+        rows.append(row(cid, ours, f"narrow {fmt(narrow - paper[wn][0], 2)}, wide "
                          f"{fmt(wide - paper[wn][1], 2)} points", combine(vs),
                          "each figure: reproduced within a factor 1.5 of the paper's, partly "
                          "within a factor 3; not when no stable cycle exists there"))
@@ -292,7 +299,7 @@ def assess_fixed_ankle_width(df):
     ours = "; ".join(f"ω_n = {w:g}: narrowing at the narrowest stable pair raises ω_s,min by "
                      f"{fmt(100 * narrow[w], 2)} %/m (median |change| {fmt(100 * typical[w], 2)} %/m), "
                      f"slope over the widest 0.1 m {fmt(slopes[w], 2)} rad/s per m" for w in wns)
-    return _row("C6", ours, "—", v, "reproduced: at both ω_n narrowing the hips at the "
+    return row("C6", ours, "—", v, "reproduced: at both ω_n narrowing the hips at the "
                 "narrowest stable pair raises ω_s,min faster than the median rate, and over the "
                 "widest 0.1 m ω_s,min rises with w at the higher ω_n but not at the lower one "
                 "('unlike models with lower natural frequencies'); partly: one of the two, or "
@@ -308,7 +315,7 @@ def assess_threshold_order(thr_models):
     v = "reproduced" if exists == n and larger == n else ("partly" if larger or exists else "not")
     ours = ", ".join(f"ω_n {w:g}: {fmt(r.fixed_hip, 3)} vs {fmt(r.fixed_ankle, 3)} m"
                      for w, r in t.iterrows())
-    return _row("C7", f"fixed hip vs fixed ankle threshold (l0 = 0.9 m): {ours}",
+    return row("C7", f"fixed hip vs fixed ankle threshold (l0 = 0.9 m): {ours}",
                 f"fixed hip larger at {larger}/{n} ω_n", v,
                 "reproduced: a finite fixed-hip threshold at every ω_n and larger than the "
                 "fixed-ankle one at every ω_n (a fixed-ankle threshold of 0.01 m means stable "
@@ -325,7 +332,7 @@ def _fit_verdicts(f, slope, slope_tol, intercept, intercept_tol, r2):
 def assess_threshold_fit(f, max_eq3_error_pct):
     """C8 from the OLS of sqrt(l_eq)/rho_min on omega_n."""
     v = _fit_verdicts(f, 0.5, 0.05, 0.0, 0.25, 0.997)
-    return _row("C8", f"R² = {f.r2:.4f}, slope {f.slope:.3f} [{f.slope_ci[0]:.3f}, "
+    return row("C8", f"R² = {f.r2:.4f}, slope {f.slope:.3f} [{f.slope_ci[0]:.3f}, "
                       f"{f.slope_ci[1]:.3f}], intercept {f.intercept:.3f} "
                       f"[{f.intercept_ci[0]:.3f}, {f.intercept_ci[1]:.3f}]; eq. 3 off by up to "
                       f"{fmt(max_eq3_error_pct, 2)} %",
@@ -348,7 +355,7 @@ def assess_leg_length(df):
     worst = max(rel) if rel else math.nan
     small = np.isfinite(worst) and worst <= 10
     v = "reproduced" if small and pos == n else ("partly" if small or pos else "not")
-    return _row("C9", f"largest variation over 0.7–1.2 m: {fmt(worst, 2)} % of the mean; "
+    return row("C9", f"largest variation over 0.7–1.2 m: {fmt(worst, 2)} % of the mean; "
                       f"rising with l0 in {pos}/{n} curves", "—", v,
                 "reproduced: variation <= 10 % of the mean in every curve and a positive "
                 "OLS slope in every curve; partly: one of the two")
@@ -357,7 +364,7 @@ def assess_leg_length(df):
 def assess_natural_frequency(f, band_halfwidth, model):
     """C10 from the OLS of omega_min on omega_n (random cohort)."""
     v = "reproduced" if f.r2 >= 0.985 else ("partly" if f.r2 >= 0.95 else "not")
-    return _row("C10", f"{model}: R² = {f.r2:.4f}, slope {f.slope:.3f}, intercept "
+    return row("C10", f"{model}: R² = {f.r2:.4f}, slope {f.slope:.3f}, intercept "
                        f"{f.intercept:.2f} rad/s, 95 % prediction band ± {band_halfwidth:.2f} "
                        f"rad/s (n = {f.n})", f"R² {f.r2 - 0.99:+.4f}", v,
                 "R² >= 0.985 (0.99 to the paper's 2 digits) → reproduced, >= 0.95 → partly")
@@ -373,7 +380,7 @@ def assess_same_omega(df):
     worst = max(spreads) if spreads else math.nan
     v = ("reproduced" if worst <= 0.1 else "partly" if worst <= 1 else "not") \
         if np.isfinite(worst) else "not"
-    return _row("C11", f"largest spread {fmt(worst, 2)} % of ω_s,min", f"{fmt(worst, 2)} %", v,
+    return row("C11", f"largest spread {fmt(worst, 2)} % of ω_s,min", f"{fmt(worst, 2)} %", v,
                 "spread (max − min)/mean over the masses: <= 0.1 % (the search resolution) → "
                 "reproduced, <= 1 % → partly")
 
@@ -381,7 +388,7 @@ def assess_same_omega(df):
 def assess_dimensionless(f):
     """C12 from the OLS of omega_hat on sqrt(k_hat)."""
     v = _fit_verdicts(f, 1.0, 0.1, 1.0, 0.2, 0.99)
-    return _row("C12", f"R² = {f.r2:.4f}, slope {f.slope:.3f} [{f.slope_ci[0]:.3f}, "
+    return row("C12", f"R² = {f.r2:.4f}, slope {f.slope:.3f} [{f.slope_ci[0]:.3f}, "
                        f"{f.slope_ci[1]:.3f}], intercept {f.intercept:.3f} "
                        f"[{f.intercept_ci[0]:.3f}, {f.intercept_ci[1]:.3f}]",
                 f"slope {f.slope - 1:+.3f}, intercept {f.intercept - 1:+.3f}, R² "
@@ -396,8 +403,11 @@ def assess_validation(dev):
     dev = dev[np.isfinite(dev)]
     worst = float(np.max(np.abs(dev))) if dev.size else math.nan
     v = in_range(worst, 0.0, 1.0, slack=1.0)
-    return _row("C13", f"largest |eq. 5 − computed| = {fmt(worst, 3)} rad/s "
+    return row("C13", f"largest |eq. 5 − computed| = {fmt(worst, 3)} rad/s "
                        f"({fmt(worst / (2 * math.pi), 2)} Hz), mean {fmt(float(np.mean(dev)), 3)} "
                        f"rad/s (signed), n = {dev.size}",
                 f"{fmt(worst - 1.0, 2)} rad/s", v,
                 "reproduced: largest deviation <= 1 rad/s; partly: <= 2 rad/s")
+
+
+_row = row

@@ -356,10 +356,32 @@ its stable cycle again at very wide hips (chapter 5), so its bracket stops
 just above the paper's width range."""
 
 
+def censor(df: pd.DataFrame) -> pd.DataFrame:
+    """Treat a band that reaches the bottom of the scan as having no measured edge.
+
+    :func:`frontal.search.min_stride_frequency` reports ``crossing == "none"``
+    ("stable down to omega_min") with ``omega`` at the lower end of its scan
+    (0.2 x omega_max); that number is a bound, not an edge. Such rows keep it in
+    ``omega_min_bound`` and get ``omega_min = nan`` and ``censored = True``.
+    """
+    if "crossing" not in df or "omega_min" not in df or "censored" in df:
+        return df
+    df = df.copy()
+    cen = (df.crossing == "none") & np.isfinite(df.omega_min)
+    df["censored"] = cen
+    df["omega_min_bound"] = df.omega_min.where(cen)
+    df.loc[cen, "omega_min"] = np.nan
+    if "omega_hat" in df:
+        df.loc[cen, "omega_hat"] = np.nan
+    return df
+
+
 def _cached(key, params, compute, recompute, quick):
     from .cache import cached
 
-    return cached(key, params, compute, recompute=recompute, quick=quick)
+    entry = cached(key, params, compute, recompute=recompute, quick=quick)
+    entry.frame = censor(entry.frame)
+    return entry
 
 
 def mass_study(recompute=False, quick=False):
