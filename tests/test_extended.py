@@ -207,8 +207,8 @@ def test_orbit_is_a_stable_walking_cycle(orbit):
 def _locked_orbit(f, kp, fh):
     P = BENCHMARK.replace(gyration_radius=0.3, leg_mass_fraction=f)
     ctl = {"active": False, "kp_hip": kp, "kp_swing": kp, "zeta": 1.0}
-    ctx = MapContext.build(P, E.MODEL_LOCKED, OMEGA, control=ctl)
-    r = periodic_orbit(P, E.MODEL_LOCKED, OMEGA, control=ctl,
+    ctx = MapContext.build(P, E.locked_model(), OMEGA, control=ctl)
+    r = periodic_orbit(P, E.locked_model(), OMEGA, control=ctl,
                        guess=E.from_fixed_hip(fh.state, P, OMEGA, ctx.p))
     assert r.exists, r.reason
     return r, ctx
@@ -244,3 +244,24 @@ def test_reduction_towards_fixed_hip():
     ys, ph = out[9][:n], out[10][:n]
     ds = ys[ph == 1]
     assert np.ptp(ds[:, 1]) > 10 * np.max(np.abs(ds[:, [2, 4]]))
+
+
+def test_mass_scaling_with_scaled_gains():
+    """m and k halved (same omega_n) with the PD gains halved too: the same cycle.
+
+    The equations depend on m and k only through k/m when every force scales
+    with m (b = 2 zeta sqrt(k m), I = m_T r_g^2, leg masses f m) -- but the
+    paper's PD gains are absolute (N m/rad), so MODEL_NOTES' invariant holds
+    for the extended model only with gains proportional to m.
+    """
+    half = BENCHMARK.replace(mass=40.0, stiffness=5000.0)
+    full = periodic_orbit(BENCHMARK, "extended", OMEGA, multipliers=False)
+    g = E.default_gains(BENCHMARK, None)
+    ctl = {"active": False, "kp_swing": 0.5 * g["kp_swing"], "kd_swing": 0.5 * g["kd_swing"]}
+    r = periodic_orbit(half, "extended", OMEGA, guess=full.state, control=ctl,
+                       multipliers=False)
+    assert r.exists
+    assert np.allclose(r.state, full.state, atol=1e-8)
+    # with the absolute (unscaled) default gains the cycle differs
+    r2 = periodic_orbit(half, "extended", OMEGA, guess=full.state, multipliers=False)
+    assert r2.exists and np.max(np.abs(r2.state - full.state)) > 1e-4

@@ -378,18 +378,35 @@ def energy(y, p):
 
 
 # ---------------------------------------------------------------- helpers
-def points(y, p):
-    """Dict of named points (torso, hips, feet, leg masses) in the canonical frame (m)."""
+def points(y, phase, p):
+    """Named canonical-frame positions (m) as (x, y) pairs, for drawing.
+
+    ``torso``, ``stance_hip``, ``swing_hip``, ``stance_foot``, ``swing_foot``,
+    ``stance_mass``, ``swing_mass`` (the leg point masses); the same for
+    ``phase`` 0 and 1 (in double support "swing" is the leading leg).
+    """
     q, _ = lift(np.asarray(y, dtype=float), p)
     v = ext_points(q[0], q[1], q[2], q[3], q[4], q[5], q[6], p[P_RHO], p[P_D], p[P_LM])
-    names = ("torso", "hip1", "hip2", "foot1", "foot2", "mass1", "mass2")
+    names = ("torso", "stance_hip", "swing_hip", "stance_foot", "swing_foot", "stance_mass",
+             "swing_mass")
     return {n: (v[2 * i], v[2 * i + 1]) for i, n in enumerate(names)}
+
+
+def forces(phase, t, y, psi, p):
+    """Spring-damper forces (N) of the stance/trailing and swing/leading legs."""
+    phi = t / p[P_T] + psi
+    return (leg_force(phi, y[0], y[5], p), leg_force(phi + 0.5, y[3], y[8], p))
+
+
+def ground_forces(phase, t, y, psi, p):
+    """Ground reaction forces (N): (stance x, stance y, leading x, leading y)."""
+    return solve(phase, t, np.asarray(y, dtype=float), psi, p)[1]
 
 
 def kinematics(y, phase, p):
     """Torso and swing/leading-foot positions in the canonical frame (stance foot at 0)."""
-    pts = points(y, p)
-    return pts["torso"][0], pts["torso"][1], pts["foot2"][0], pts["foot2"][1]
+    pts = points(y, phase, p)
+    return pts["torso"][0], pts["torso"][1], pts["swing_foot"][0], pts["swing_foot"][1]
 
 
 def upright_inertias(params):
@@ -504,15 +521,36 @@ def _ctx(params, omega, p):
 
     q = np.array(p, dtype=float)
     q[P_T] = 2.0 * math.pi / omega
-    model = MODEL_LOCKED if p[P_VARIANT] == LOCKED else MODEL
+    model = locked_model() if p[P_VARIANT] == LOCKED else _specialised()
     return MapContext(model=model, params=params, omega=omega, p=q)
 
 
-def _solve_at(params, omega, p, guess):
-    """Newton shooting at ``omega`` from ``guess``; the state or ``None``."""
-    from ..orbits import newton
+def _specialised():
+    """``get_model("extended")``: MODEL with the cached specialised integrators attached."""
+    from . import get_model
 
-    x, res, status, it, J = newton(_ctx(params, omega, p), np.asarray(guess, dtype=float))
+    return get_model("extended")
+
+
+def locked_model():
+    """:data:`MODEL_LOCKED` with the specialised (disk-cached) integrators attached."""
+    import dataclasses
+
+    m = _specialised()
+    return dataclasses.replace(MODEL_LOCKED, integrate=m.integrate,
+                               integrate_variational=m.integrate_variational)
+
+
+def _solve_at(params, omega, p, guess, settle_first=0):
+    """Newton shooting at ``omega`` from ``guess`` (after ``settle_first`` map
+    iterations); the state or ``None``."""
+    from ..orbits import newton, settle
+
+    ctx = _ctx(params, omega, p)
+    x0 = np.asarray(guess, dtype=float)
+    if settle_first:
+        x0, _ = settle(ctx, x0, settle_first)
+    x, res, status, it, J = newton(ctx, x0)
     return x if status == st.OK else None
 
 
@@ -529,7 +567,9 @@ def _seed(params, p):
             continue
         if not r.exists:
             continue
-        x = _solve_at(params, om, p, from_fixed_hip(r.state, params, om, p))
+        # 20 map iterations first: the mapped state is far from the cycle
+        # (hip rates), and Newton from it is slow (benchmark: 29 vs 4 maps)
+        x = _solve_at(params, om, p, from_fixed_hip(r.state, params, om, p), settle_first=20)
         if x is not None:
             return om, x
     return None
@@ -586,17 +626,20 @@ STATE_NAMES = ("l_st", "theta_a", "theta_h_st", "l_sw", "theta_h_sw",
 MODEL = Model(
     name="extended", rhs=rhs, guards=guards, reset=reset, variant=LEVEL,
     state_names=STATE_NAMES, section_dim=10, initial_state=initial_state,
-    kinematics=kinematics, default_gains=default_gains, energy=energy, tilt_name="theta_a",
+    kinematics=kinematics, default_gains=default_gains, energy=energy, points=points,
+    forces=forces, tilt_name="theta_a",
     description="extended: free ankles and hips, torso+pelvis 70 %, leg point masses 15 % each",
-    extra={"points": points, "solve": solve, "lift": lift, "impact": impact,
+    extra={"ground_forces": ground_forces, "solve": solve, "lift": lift, "impact": impact,
            "energy_terms": energy_terms, "upright_inertias": upright_inertias},
 )
 
 MODEL_LOCKED = Model(
     name="extended_locked", rhs=rhs, guards=guards, reset=reset, variant=LOCKED,
     state_names=STATE_NAMES, section_dim=10, initial_state=initial_state,
-    kinematics=kinematics, default_gains=default_gains, energy=energy, tilt_name="theta_a",
+    kinematics=kinematics, default_gains=default_gains, energy=energy, points=points,
+    forces=forces, tilt_name="theta_a",
     description="extended model whose hip PDs hold the hip joint angles at 0 (fixed-hip posture)",
     extra=MODEL.extra,
 )
-"""Same equations, PDs holding the hip joints at the fixed-hip posture (reduction check)."""
+"""Same equations, PDs holding the hip joints at the fixed-hip posture (reduction
+check); :func:`locked_model` gives it with the cached specialised integrators."""
