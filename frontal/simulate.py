@@ -149,21 +149,27 @@ def simulate(params: ModelParams, model="fixed_hip", omega: float = 20.0, state=
     sgn = 1.0
     leg = 0
     names = ("stance_foot", "stance_hip", "swing_hip", "torso", "swing_foot")
+    points = m.points
+    if points is None and "points" in m.extra:  # models that draw from (y, p) only
+        def points(yy, phase, p, _f=m.extra["points"]):
+            c = dict(_f(yy, p))
+            c.setdefault("stance_foot", (0.0, 0.0))
+            return c
     pts = {k: np.zeros((n, 2)) for k in names}
     forces = np.zeros((n, 2))
     stance = np.zeros(n, dtype=int)
     for i in range(n):
         if i > 0 and psi[i] != psi[i - 1]:
             # stance switch recorded at the same instant: the leading foot is the new stance foot
-            fx = m.points(y[i - 1], ph[i - 1], ctx.p)["swing_foot"][0]
+            fx = points(y[i - 1], ph[i - 1], ctx.p)["swing_foot"][0]
             X = X + sgn * fx
             sgn = -sgn
             leg = 1 - leg
-        c = m.points(y[i], ph[i], ctx.p)
+        c = points(y[i], ph[i], ctx.p)
         for k in names:
             px, py = c[k]
             pts[k][i] = (X + sgn * px, py)
-        forces[i] = m.forces(ph[i], t[i], y[i], psi[i], ctx.p)
+        forces[i] = m.forces(ph[i], t[i], y[i], psi[i], ctx.p) if m.forces else (np.nan, np.nan)
         stance[i] = leg
     kinds = {1: "touchdown", 2: "liftoff", 0: "event"}
     events = [(float(ev_t[i]), kinds.get(int(ev_kind[i]), st.SHORT.get(-int(ev_kind[i]), "?")))
