@@ -10,5 +10,7 @@ chapters:
 - file: book/07_natural_frequency
 - file: book/08_prediction
 - file: book/09_open_questions
+- file: book/10_extended
+- file: book/11_active
 - file: book/12_stability_maps
 - file: book/13_design
