@@ -65,9 +65,26 @@ class MapContext:
         self.nfev += int(out[7])
         return out
 
+    def section_status(self, x) -> int:
+        """Why ``x`` is not a valid single-support section state (0 when it is).
+
+        In single support every model's guards are [touchdown, flight, fall]
+        (see :mod:`frontal.models.base`); one already below zero means the swing
+        foot is under the ground, the stance leg pulls, or the model has fallen.
+        """
+        g = np.zeros(4)
+        self.model.guards(0, 0.0, np.asarray(x, dtype=float), self.psi0, self.p, g)
+        for k, code in enumerate((st.SWING_FOOT_BELOW_GROUND, st.FLIGHT, st.FALL)):
+            if g[k] < 0.0:
+                return code
+        return st.OK
+
     def __call__(self, x):
         """P(x) and a status code (0 when the half stride is a walking step)."""
         self.nmaps += 1
+        s0 = self.section_status(x)
+        if s0:
+            return np.asarray(x, dtype=float).copy(), s0
         y, t, phase, psi, status, n_td, n_sw = self.flow(x)[:7]
         if status == 0:
             if n_td == 0:

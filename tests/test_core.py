@@ -287,3 +287,13 @@ def test_variational_multipliers_do_not_move_with_tolerance(model, omega):
                        rtol=1e-12, atol=1e-14)
     assert np.max(np.abs(a.jacobian - b.jacobian)) < 1e-7
     assert abs(a.max_multiplier - b.max_multiplier) < 1e-8
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_section_with_swing_foot_below_ground_is_rejected(model):
+    r = periodic_orbit(BENCHMARK, model, 20.0)
+    x = r.state.copy()
+    x[4] = x[0] + 0.3  # a swing leg much longer than the stance leg: foot under the ground
+    ctx = MapContext.build(BENCHMARK, model, 20.0)
+    y, s = ctx(x)
+    assert s == st.SWING_FOOT_BELOW_GROUND

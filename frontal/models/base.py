@@ -20,7 +20,10 @@ class Model:
     name : str
         ``"fixed_hip"``, ``"fixed_ankle"`` or ``"extended"``.
     rhs, guards, reset : numba functions
-        The engine contract (see :mod:`frontal.engine`).
+        The engine contract (see :mod:`frontal.engine`). In single support
+        (phase 0) the first three guards are touchdown (swing-foot height),
+        flight (stance leg force) and fall (60 deg minus the tilt), in that
+        order: the Poincare map checks them at the section.
     variant : int
         Member of a model family, stored in the packed parameters.
     state_names : tuple of str
