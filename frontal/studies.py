@@ -311,15 +311,25 @@ def convention_sensitivity(base: ModelParams, variants=VARIANTS, omega_ns=(11.0,
             p0 = base.replace(**changes).with_natural_frequency(wn, keep="stiffness")
             for m in models:
                 p = p0.replace(hip_width=widths.get(m, p0.hip_width))
-                r = min_stride_frequency(p, m)
+                try:
+                    r = min_stride_frequency(p, m)
+                    res = {"omega_min": r.omega, "crossing": r.crossing,
+                           "upper_edge": r.upper_edge, "reason": r.reason}
+                except Exception as exc:  # noqa: BLE001 - keep the point, say why
+                    res = {"omega_min": math.nan, "crossing": "error", "upper_edge": math.nan,
+                           "reason": f"error: {type(exc).__name__}: {exc}"}
                 rows.append({"variant": name, "model": m, "omega_n": wn,
                              "hip_width": p.hip_width, **{f: getattr(p, f) for f in changes},
-                             "omega_min": r.omega, "crossing": r.crossing,
-                             "upper_edge": r.upper_edge, "reason": r.reason,
+                             **res,
                              "omega_pred": predict.min_stride_frequency(p),
-                             "w_threshold": (min_hip_width(p, m, lo=0.01, hi=1.5,
-                                                           resolution=2e-3)
-                                             if thresholds and m == "fixed_hip" else np.nan)})
+                             "w_threshold": np.nan, "_params": p})
+    if thresholds:
+        idx = [i for i, r in enumerate(rows) if r["model"] == "fixed_hip"]
+        ws = map_thresholds([(rows[i]["_params"], "fixed_hip", 0.01, 1.5, 2e-3) for i in idx])
+        for i, w in zip(idx, ws):
+            rows[i]["w_threshold"] = w
+    for r in rows:
+        del r["_params"]
     return pd.DataFrame(rows)
 
 
