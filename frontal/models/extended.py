@@ -555,10 +555,18 @@ def _solve_at(params, omega, p, guess, settle_first=0):
 
 
 def _seed(params, p):
-    """A first orbit: the fixed-hip cycle mapped by :func:`from_fixed_hip`, at a few omegas."""
+    """A first orbit, tried at the omegas of :data:`SEED_FACTORS`.
+
+    1. the fixed-hip cycle mapped by :func:`from_fixed_hip`, iterated 20
+       times and then Newton; 2. Newton straight from the mapped state;
+    3. if both fail at every omega: homotopy in the leg mass, from 2 % of m
+       per leg (nearly the massless-leg cycle) up to ``leg_mass_fraction``
+       (steps halved on failure), at the same omegas.
+    """
     from ..orbits import periodic_orbit
 
     base = params.natural_frequency + params.pendulum_frequency
+    mapped = []
     for c in SEED_FACTORS:
         om = c * base
         try:
@@ -567,12 +575,53 @@ def _seed(params, p):
             continue
         if not r.exists:
             continue
-        # 20 map iterations first: the mapped state is far from the cycle
-        # (hip rates), and Newton from it is slow (benchmark: 29 vs 4 maps)
-        x = _solve_at(params, om, p, from_fixed_hip(r.state, params, om, p), settle_first=20)
+        mapped.append((om, r.state))
+        x0 = from_fixed_hip(r.state, params, om, p)
+        # iterating first helps when the mapped state is far (hip rates):
+        # benchmark 4 + 35 maps instead of 29 slow Newton iterations
+        x = _solve_at(params, om, p, x0, settle_first=20)
+        if x is None:
+            x = _solve_at(params, om, p, x0)
+        if x is not None:
+            return om, x
+    f_target = params.leg_mass_fraction
+    for om, xfh in mapped:
+        x = _leg_mass_homotopy(params, om, p, xfh, f_target)
         if x is not None:
             return om, x
     return None
+
+
+def _leg_mass_homotopy(params, omega, p, x_fixed_hip, f_target, f0=0.02):
+    """Continue the cycle in the leg-mass fraction from ``f0`` to ``f_target``."""
+    if f_target <= f0:
+        return None
+    q = np.array(p, dtype=float)
+
+    def at(f, guess, first):
+        q[P_MLEG] = f
+        pf = params.replace(leg_mass_fraction=f)
+        if first:
+            g0 = from_fixed_hip(x_fixed_hip, pf, omega, q)
+            x1 = _solve_at(pf, omega, q, g0, settle_first=20)
+            return x1 if x1 is not None else _solve_at(pf, omega, q, g0)
+        return _solve_at(pf, omega, q, guess)
+
+    x = at(f0, None, True)
+    if x is None:
+        return None
+    f, h = f0, 0.03
+    while f < f_target - 1e-12:
+        fn = min(f_target, f + h)
+        xn = at(fn, x, False)
+        if xn is None:
+            h *= 0.5
+            if h < 0.004:
+                return None
+            continue
+        f, x = fn, xn
+        h = min(0.03, 2 * h)
+    return x
 
 
 def initial_state(params, omega, p, max_step=None):
