@@ -3,7 +3,7 @@ title: "frontal: minimum stride frequency for frontal-plane stability"
 author: the frontal team
 copyright: "2026"
 only_build_toc_files: true
-exclude_patterns: [_build, .venv, data, "**/.ipynb_checkpoints", README.md]
+exclude_patterns: [_build, .venv, data, .pytest_cache, "**/.ipynb_checkpoints", README.md, benchmarks, tests]
 
 execute:
   # jupyter-cache cannot see changes to frontal/ or data/, so always execute;

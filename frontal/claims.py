@@ -119,6 +119,11 @@ def styled(df: pd.DataFrame):
 # ---------------------------------------------------------------------------
 # verdict helpers (the criteria, written once)
 # ---------------------------------------------------------------------------
+def pct(v, digits=2):
+    """``"1.2 %"``, or ``"n/a"`` when ``v`` is not finite."""
+    return "n/a" if v is None or not np.isfinite(v) else f"{v:.{digits}g} %"
+
+
 def fmt(v, digits=3, unit=""):
     if v is None or (isinstance(v, float) and not math.isfinite(v)):
         return "n/a"
@@ -252,7 +257,7 @@ def assess_width_sensitivity(sens, thresholds=None):
         narrow = s[np.isclose(s.w_from, 0.36)].rise_pct.iloc[0]
         wide = s[np.isclose(s.w_from, 0.54)].rise_pct.iloc[0]
         vs = [same_order(narrow, paper[wn][0]), same_order(wide, paper[wn][1])]
-        ours = f"{fmt(narrow, 2)} %, {fmt(wide, 2)} %"
+        ours = f"{pct(narrow)}, {pct(wide)}"
         if not np.isfinite(narrow):
             ours += " (no stable cycle at 0.34 m or 0.36 m"
             if thresholds is not None:
@@ -406,7 +411,7 @@ def assess_validation(dev):
     return row("C13", f"largest |eq. 5 − computed| = {fmt(worst, 3)} rad/s "
                        f"({fmt(worst / (2 * math.pi), 2)} Hz), mean {fmt(float(np.mean(dev)), 3)} "
                        f"rad/s (signed), n = {dev.size}",
-                f"{fmt(worst - 1.0, 2)} rad/s", v,
+                f"{worst - 1.0:+.2f} rad/s beyond 1 rad/s" if np.isfinite(worst) else "n/a", v,
                 "reproduced: largest deviation <= 1 rad/s; partly: <= 2 rad/s")
 
 
