@@ -265,3 +265,17 @@ def test_mass_scaling_with_scaled_gains():
     # with the absolute (unscaled) default gains the cycle differs
     r2 = periodic_orbit(half, "extended", OMEGA, guess=full.state, multipliers=False)
     assert r2.exists and np.max(np.abs(r2.state - full.state)) > 1e-4
+
+
+def test_default_gains():
+    """Passive: swing hip 400 N m/rad only; active: 150 / 300 / 500; K_D from zeta 0.1."""
+    J = E.upright_inertias(BENCHMARK)
+    g = E.default_gains(BENCHMARK, None)
+    assert g["kp_swing"] == 400.0 and g["kp_ankle"] == 0.0 and g["kp_stance"] == 0.0
+    assert g["kd_swing"] == pytest.approx(0.2 * math.sqrt(400.0 * J["swing"]))
+    a = E.default_gains(BENCHMARK, True)
+    assert (a["kp_ankle"], a["kp_stance"], a["kp_swing"]) == (150.0, 300.0, 500.0)
+    assert a["kd_ankle"] == pytest.approx(0.2 * math.sqrt(150.0 * J["ankle"]))
+    assert a["kd_stance"] == pytest.approx(0.2 * math.sqrt(300.0 * J["hip"]))
+    with pytest.raises(ValueError):
+        E.default_gains(BENCHMARK, {"kp": 150.0})
