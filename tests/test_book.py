@@ -77,9 +77,9 @@ def test_claims_ledger_rendered(built_book):
     chs, html = built_book
     text = (html / chs[0].relative_to(ROOT).with_suffix(".html")).read_text()
     assert "<table" in text
-    for cid in ("C1", "C13", "C19"):
-        assert f">{cid}<" in text, f"{cid} missing from the ledger"
-    assert "not yet computed" in text
+    for i in range(1, 20):
+        assert f">C{i}<" in text, f"C{i} missing from the ledger"
+    assert re.search(r">(reproduced|partly|not|not yet computed)<", text)
 
 
 def test_glued_numbers_resolved(built_book):
