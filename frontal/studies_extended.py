@@ -150,6 +150,32 @@ def compare_models(param_sets=None, active=False, models=MODELS, all_bands=True,
     return df
 
 
+def extended_sensitivity(params=BENCHMARK, offsets=(0.2, 0.3, 0.4),
+                         swing_gains=(300.0, 400.0, 500.0)) -> pd.DataFrame:
+    """Effect of the leg-mass offset l_m and the swing-hip K_P on the extended model.
+
+    MODEL_NOTES asks to show the effect of the chosen l_m; the paper gives
+    K_P only as a range (300-500 N m/rad). One row per case with the
+    first-band and lowest-band omega_min (rad/s) and the bands.
+    Benchmark (computed): l_m 0.2 / 0.3 / 0.4 m -> lowest edge 13.65 / 14.35 /
+    16.18 rad/s; K_P 300 / 400 / 500 -> 14.14 / 14.35 / 14.75 rad/s.
+    """
+    rows = []
+    cases = ([("leg_mass_offset", v) for v in offsets]
+             + [("kp_swing", v) for v in swing_gains if v != 400.0])
+    for what, v in cases:
+        if what == "leg_mass_offset":
+            b = stable_bands(params.replace(leg_mass_offset=v), "extended")
+        else:
+            b = stable_bands(params, "extended", control={"active": False, "kp_swing": v})
+        rows.append({"parameter": what, "value": v,
+                     "omega_min": b[0][0].omega if b else math.nan,
+                     "omega_min_lowest": b[-1][0].omega if b else math.nan,
+                     "crossing_lowest": b[-1][0].crossing if b else "none",
+                     "bands": "; ".join(f"[{r.omega:.2f}, {u:.2f}]" for r, u in b)})
+    return pd.DataFrame(rows)
+
+
 def active_vs_passive(passive: pd.DataFrame, active: pd.DataFrame, column="omega_min_lowest"):
     """Per (set, model): passive and active omega_min and the relative change.
 
