@@ -23,6 +23,22 @@ DEFAULT_ATOL = 1e-12
 MAX_STEPS = 200_000
 
 
+def section_status(model, x, psi0, p) -> int:
+    """Why ``x`` is not a valid single-support section state (0 when it is).
+
+    In single support every model's guards are [touchdown, flight, fall]
+    (see :mod:`frontal.models.base`); one already below zero means the model
+    has fallen, the stance leg pulls, or the swing foot is under the ground
+    (checked in that order).
+    """
+    g = np.zeros(4)
+    model.guards(0, 0.0, np.asarray(x, dtype=float), psi0, p, g)
+    for k, code in ((2, st.FALL), (1, st.FLIGHT), (0, st.SWING_FOOT_BELOW_GROUND)):
+        if g[k] < 0.0:
+            return code
+    return st.OK
+
+
 @dataclass
 class MapContext:
     """Everything a Poincare-map evaluation needs (model, packed parameters, tolerances)."""
@@ -65,19 +81,12 @@ class MapContext:
         self.nfev += int(out[7])
         return out
 
-    def section_status(self, x) -> int:
-        """Why ``x`` is not a valid single-support section state (0 when it is).
+    def describe(self, x):
+        """Phase durations and step width of the half stride from ``x`` (see :func:`describe`)."""
+        return describe(self, x)
 
-        In single support every model's guards are [touchdown, flight, fall]
-        (see :mod:`frontal.models.base`); one already below zero means the swing
-        foot is under the ground, the stance leg pulls, or the model has fallen.
-        """
-        g = np.zeros(4)
-        self.model.guards(0, 0.0, np.asarray(x, dtype=float), self.psi0, self.p, g)
-        for k, code in enumerate((st.SWING_FOOT_BELOW_GROUND, st.FLIGHT, st.FALL)):
-            if g[k] < 0.0:
-                return code
-        return st.OK
+    def section_status(self, x) -> int:
+        return section_status(self.model, x, self.psi0, self.p)
 
     def __call__(self, x):
         """P(x) and a status code (0 when the half stride is a walking step)."""
@@ -391,34 +400,51 @@ def periodic_orbit(params: ModelParams, model="fixed_hip", omega: float = 20.0, 
     -------
     OrbitResult
     """
+    ctx = MapContext.build(params, model, omega, control, rtol, atol)
+    return shoot(ctx, params, guess=guess, method=method, control=control, tol=tol,
+                 multipliers=multipliers, jacobian=jacobian, describe_orbit=describe_orbit,
+                 _jacobian=_jacobian)
+
+
+def shoot(P, params: ModelParams, guess=None, method="newton", control=None, tol=1e-10,
+          multipliers=True, jacobian="auto", describe_orbit=True, label=None,
+          _jacobian=None) -> OrbitResult:
+    """Fixed point of the Poincare map ``P`` and its multipliers.
+
+    ``P`` is a :class:`MapContext` or any object with the same interface
+    (``P(x) -> (P(x), status)``, ``.model``, ``.omega``, ``.p``, ``.nmaps``,
+    ``.describe(x)``), such as :class:`frontal.reference.ReferenceMap`; a map
+    without ``integrate_variational`` support falls back to finite differences.
+    """
     if method not in ("newton", "nelder-mead"):
         raise ValueError(f"method must be 'newton' or 'nelder-mead', got {method!r}")
-    ctx = MapContext.build(params, model, omega, control, rtol, atol)
-    m = ctx.model
+    if jacobian not in ("auto", "variational", "fd"):
+        raise ValueError(f"jacobian must be 'auto', 'variational' or 'fd', got {jacobian!r}")
+    m = P.model
     if guess is None:
-        x0 = m.initial_state(params, omega, ctx.p)
-        x0, s0 = settle(ctx, x0, 20)
+        x0 = m.initial_state(params, P.omega, P.p)
+        x0, s0 = settle(P, x0, 20)
     else:
         x0 = np.asarray(guess, dtype=float)
         if x0.shape != (m.section_dim,):
             raise ValueError(f"guess must have shape ({m.section_dim},), got {x0.shape}")
     if method == "newton":
-        x, res, status, it, J = newton(ctx, x0, tol=tol, J0=_jacobian)
+        x, res, status, it, J = newton(P, x0, tol=tol, J0=_jacobian)
     else:
-        x, res, status, it = nelder_mead(ctx, x0, tol=tol)
-    result = OrbitResult(model=m.name, omega=ctx.omega, params=params, state=x,
+        x, res, status, it = nelder_mead(P, x0, tol=tol)
+    result = OrbitResult(model=m.name, omega=P.omega, params=params, state=x,
                          state_names=m.state_names, residual=res, multipliers=np.array([]),
-                         status=status, iterations=it, method=method, control=control)
-    if jacobian not in ("auto", "variational", "fd"):
-        raise ValueError(f"jacobian must be 'auto', 'variational' or 'fd', got {jacobian!r}")
+                         status=status, iterations=it, method=label or method, control=control)
+    variational_ok = isinstance(P, MapContext) and m.integrate_variational is not None
     if status == st.OK and multipliers:
         J = None
         if jacobian in ("auto", "variational"):
-            if m.integrate_variational is None and jacobian == "variational":
-                raise ValueError(f"model {m.name!r} has no variational integrator; use 'fd'")
-            J = jacobian_variational(ctx, x)
+            if not variational_ok and jacobian == "variational":
+                raise ValueError(f"model {m.name!r} has no variational integrator here; use 'fd'")
+            if variational_ok:
+                J = jacobian_variational(P, x)
         if J is None and jacobian != "variational":
-            J = jacobian_fd(ctx, x, central=True)
+            J = jacobian_fd(P, x, central=True)
         if J is None:
             result.status = st.NO_CONVERGENCE
         else:
@@ -426,6 +452,6 @@ def periodic_orbit(params: ModelParams, model="fixed_hip", omega: float = 20.0, 
             result.multipliers = mu[np.argsort(-np.abs(mu))]
             result.jacobian = J
     if result.status == st.OK and describe_orbit:
-        result.durations, result.step_width = describe(ctx, x)
-    result.nmaps = ctx.nmaps
+        result.durations, result.step_width = P.describe(x)
+    result.nmaps = P.nmaps
     return result

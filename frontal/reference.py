@@ -30,9 +30,7 @@ SciPy's. Guards already negative when a phase starts follow the engine:
 """
 from __future__ import annotations
 
-import contextlib
 import math
-import threading
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -42,8 +40,7 @@ from . import status as st
 from .engine import MAX_GUARDS
 from .layout import P_T, pack
 from .models import get_model
-from .orbits import (DEFAULT_ATOL, DEFAULT_RTOL, OrbitResult, jacobian_fd, nelder_mead,
-                     newton, settle)
+from .orbits import DEFAULT_ATOL, DEFAULT_RTOL, OrbitResult, section_status, shoot
 from .params import ModelParams, check_omega
 
 DEFAULT_METHOD = "DOP853"
@@ -269,6 +266,9 @@ class ReferenceMap:
     def __call__(self, x):
         """P(x) and a status code (0 when the half stride is a walking step)."""
         self.nmaps += 1
+        s0 = section_status(self.model, x, self.psi0, self.p)
+        if s0:
+            return np.asarray(x, dtype=float).copy(), s0
         out = self.flow(x)
         status = out.status
         if status == 0:
@@ -327,59 +327,10 @@ def reference_orbit(params: ModelParams, model="fixed_hip", omega: float = 20.0,
     OrbitResult
         With ``method`` set to ``"scipy-" + method``.
     """
-    if method not in ("newton", "nelder-mead"):
-        raise ValueError(f"method must be 'newton' or 'nelder-mead', got {method!r}")
     ref = ReferenceMap.build(params, model, omega, control, integrator, rtol, atol)
-    m = ref.model
-    if guess is None:
-        x0, _ = settle(ref, m.initial_state(params, omega, ref.p), 20)
-    else:
-        x0 = np.asarray(guess, dtype=float)
-        if x0.shape != (m.section_dim,):
-            raise ValueError(f"guess must have shape ({m.section_dim},), got {x0.shape}")
-    if method == "newton":
-        x, res, status, it, J = newton(ref, x0, tol=tol, J0=_jacobian)
-    else:
-        x, res, status, it = nelder_mead(ref, x0, tol=tol)
-    result = OrbitResult(model=m.name, omega=ref.omega, params=params, state=x,
-                         state_names=m.state_names, residual=res, multipliers=np.array([]),
-                         status=status, iterations=it, method="scipy-" + method,
-                         control=control)
-    if status == st.OK and multipliers:
-        J = jacobian_fd(ref, x, central=True)
-        if J is None:
-            result.status = st.NO_CONVERGENCE
-        else:
-            mu = np.linalg.eigvals(J)
-            result.multipliers = mu[np.argsort(-np.abs(mu))]
-            result.jacobian = J
-    if result.status == st.OK:
-        result.durations, result.step_width = ref.describe(x)
-    result.nmaps = ref.nmaps
-    return result
-
-
-_PATCH_LOCK = threading.Lock()
-
-
-@contextlib.contextmanager
-def _search_with(orbit_fn):
-    """Temporarily make :mod:`frontal.search` solve orbits with ``orbit_fn``.
-
-    :func:`frontal.search.min_stride_frequency` looks ``periodic_orbit`` up in
-    its module namespace; swapping it reuses the whole continuation/bisection
-    logic unchanged. Serialised by a lock (not safe to overlap with engine
-    searches in other threads of the same process).
-    """
-    from . import search
-
-    with _PATCH_LOCK:
-        saved = search.periodic_orbit
-        search.periodic_orbit = orbit_fn
-        try:
-            yield search
-        finally:
-            search.periodic_orbit = saved
+    return shoot(ref, params, guess=guess, method=method, control=control, tol=tol,
+                 multipliers=multipliers, jacobian="fd", label="scipy-" + method,
+                 _jacobian=_jacobian)
 
 
 def reference_min_stride_frequency(params: ModelParams, model="fixed_hip", control=None,
@@ -414,8 +365,9 @@ def reference_min_stride_frequency(params: ModelParams, model="fixed_hip", contr
                                control=control, integrator=integrator, rtol=rtol, atol=atol,
                                _jacobian=_jacobian if method == "newton" else None, **okw)
 
-    with _search_with(orbit_fn) as search:
-        return search.min_stride_frequency(params, model, control=control, **kw)
+    from .search import min_stride_frequency
+
+    return min_stride_frequency(params, model, control=control, orbit_fn=orbit_fn, **kw)
 
 
 __all__ = ["ReferenceMap", "HalfStride", "reference_flow", "reference_orbit",

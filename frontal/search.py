@@ -106,9 +106,20 @@ def default_omega_max(params: ModelParams) -> float:
     return 2.5 * (params.natural_frequency + params.pendulum_frequency)
 
 
+def _bisect(solve, stable, other, resolution):
+    """Narrow a (stable, not stable) pair of orbits to ``resolution`` rad/s."""
+    while abs(stable.omega - other.omega) > resolution:
+        r = solve(0.5 * (stable.omega + other.omega), stable.state, stable.jacobian)
+        if r.stable:
+            stable = r
+        else:
+            other = r
+    return stable, other
+
+
 def min_stride_frequency(params: ModelParams, model="fixed_hip", control=None,
                          omega_max=None, omega_min=None, step=None, resolution=0.01,
-                         rtol=None, atol=None) -> MinFrequencyResult:
+                         rtol=None, atol=None, orbit_fn=None) -> MinFrequencyResult:
     """Minimum stride frequency omega_s,min for a stable symmetric cycle.
 
     Parameters
@@ -128,6 +139,9 @@ def min_stride_frequency(params: ModelParams, model="fixed_hip", control=None,
         ``resolution``) when a solve fails, so the branch is followed closely.
     resolution : float
         Width of the final bracket around the edge (rad/s), default 0.01.
+    orbit_fn : callable, optional
+        Orbit solver with the signature of :func:`frontal.periodic_orbit`
+        (default); :mod:`frontal.reference` passes its SciPy route here.
 
     Returns
     -------
@@ -149,14 +163,16 @@ def min_stride_frequency(params: ModelParams, model="fixed_hip", control=None,
     rows = []
     nmaps = 0
 
+    orbit = orbit_fn or periodic_orbit
+
     def solve(omega, guess, J=None):
         nonlocal nmaps
-        r = periodic_orbit(params, model, omega, guess=guess, _jacobian=J, **kw)
+        r = orbit(params, model, omega, guess=guess, _jacobian=J, **kw)
         if not r.exists and J is not None:
             # a stale chord matrix can fail where a fresh Jacobian succeeds; a
             # fresh start (guess=None) is not tried: it may jump to another branch
             nmaps += r.nmaps
-            r = periodic_orbit(params, model, omega, guess=guess, **kw)
+            r = orbit(params, model, omega, guess=guess, **kw)
         nmaps += r.nmaps
         rows.append(_row(r))
         return r
@@ -195,16 +211,9 @@ def min_stride_frequency(params: ModelParams, model="fixed_hip", control=None,
                                   math.nan, omega_max, b, control, nmaps)
 
     # 2. bisect the lower edge between `below` (unstable/lost) and last_stable
-    lo = below if below is not None else None
-    hi = last_stable
+    lo, hi = below, last_stable
     if lo is not None:
-        while hi.omega - lo.omega > resolution:
-            mid = 0.5 * (hi.omega + lo.omega)
-            r = solve(mid, hi.state, hi.jacobian)
-            if r.stable:
-                hi = r
-            else:
-                lo = r
+        hi, lo = _bisect(solve, hi, lo, resolution)
     if lo is None:
         crossing, reason, lo_omega = "none", "stable down to omega_min", omega_min
     elif lo.exists:
@@ -215,15 +224,7 @@ def min_stride_frequency(params: ModelParams, model="fixed_hip", control=None,
     # 3. the upper edge, where the scan met an unstable cycle above the band
     upper = math.nan
     if above_unstable is not None:
-        a, b_ = above_unstable, first_stable
-        while a.omega - b_.omega > resolution:
-            mid = 0.5 * (a.omega + b_.omega)
-            r = solve(mid, b_.state, b_.jacobian)
-            if r.stable:
-                b_ = r
-            else:
-                a = r
-        upper = b_.omega
+        upper = _bisect(solve, first_stable, above_unstable, resolution)[0].omega
 
     branch = pd.DataFrame(rows).sort_values("omega", ascending=False, ignore_index=True)
     if hi.exists:  # durations and step width for the reported edge orbit only

@@ -77,7 +77,7 @@ def test_some_failures_are_detected():
     r = periodic_orbit(BENCHMARK, "fixed_hip", OMEGA)
     ref = ReferenceMap.build(BENCHMARK, "fixed_hip", OMEGA)
     assert ref(r.state + np.array([0, 0, 1.5, 0, 0]))[1] == st.FLIGHT
-    assert ref(r.state + np.array([0, 0, 0, 0, 0.15]))[1] == st.NEGATIVE_TOUCHDOWN_FORCE
+    assert ref(r.state + np.array([0, 0, 0, 0, 0.15]))[1] == st.SWING_FOOT_BELOW_GROUND
     assert ref(r.state + np.array([0, 1.2, 0, 0, 0]))[1] == st.FALL
 
 
