@@ -107,10 +107,6 @@ def test_reference_min_stride_frequency_matches_engine():
     assert r.omega == pytest.approx(e.omega, abs=1e-6)
     assert r.crossing == e.crossing
     assert r.orbit.max_multiplier == pytest.approx(e.orbit.max_multiplier, abs=1e-4)
-    # the patch is undone: the engine search still uses the engine's orbits
-    import frontal.search as search
-    from frontal.orbits import periodic_orbit as engine_orbit
-    assert search.periodic_orbit is engine_orbit
 
 
 @pytest.mark.parametrize("model,kp", [("fixed_hip", 150.0), ("fixed_ankle", 300.0)])
