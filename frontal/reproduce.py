@@ -6,7 +6,7 @@ chapter recomputes its results and rewrites its caches under ``data/``;
 without it, chapters read their caches (recomputing only what is missing or
 was made with other parameters). The introduction, whose claims ledger is
 assembled from the other chapters' results, runs last. Finally
-``jupyter-book build`` renders the HTML book into ``_build/html``.
+``jupyter-book build --all`` renders the HTML book into ``_build/html``.
 """
 from __future__ import annotations
 
@@ -78,7 +78,9 @@ def run_chapter(nb: Path, out_dir: Path, recompute=False, quick=False, kernel="p
 def build_book(root: Path = ROOT, builddir: Path | None = None, extra_args=()) -> int:
     """``jupyter-book build`` of ``root``; returns its exit status."""
     exe = Path(sys.executable).with_name("jupyter-book")
-    cmd = [str(exe) if exe.exists() else "jupyter-book", "build", str(root)]
+    # --all: Sphinx rereads (so re-executes) only changed sources otherwise, and a
+    # chapter whose notebook is unchanged but whose data/ cache changed would go stale
+    cmd = [str(exe) if exe.exists() else "jupyter-book", "build", "--all", str(root)]
     if builddir is not None:
         cmd += ["--path-output", str(builddir)]
     cmd += list(extra_args)
