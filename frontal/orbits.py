@@ -56,6 +56,8 @@ class MapContext:
     def build(cls, params, model, omega, control=None, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL):
         model = get_model(model)
         omega = check_omega(omega)
+        if model.check is not None:
+            model.check(params)
         gains = model.default_gains(params, control)
         p = pack(params, omega, gains, variant=model.variant)
         return cls(model=model, params=params, omega=omega, p=p, rtol=rtol, atol=atol)

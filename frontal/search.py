@@ -66,11 +66,18 @@ class MinFrequencyResult:
     def found(self) -> bool:
         return math.isfinite(self.omega)
 
+    @property
+    def at_scan_limit(self) -> bool:
+        """True when the cycle was stable down to ``omega_min`` of the scan: then
+        ``omega`` is an upper bound on omega_s,min, not an edge."""
+        return self.found and self.crossing == "none"
+
     def to_dict(self) -> dict:
         return {"model": self.model, "omega_min": self.omega, "omega_min_hz": self.omega_hz,
                 "bracket_low": self.bracket[0], "bracket_high": self.bracket[1],
                 "crossing": self.crossing, "reason": self.reason,
                 "upper_edge": self.upper_edge, "omega_max": self.omega_max,
+                "at_scan_limit": self.at_scan_limit,
                 "max_multiplier_at_edge": self.orbit.max_multiplier if self.orbit else math.nan,
                 "nmaps": self.nmaps, "found": self.found}
 

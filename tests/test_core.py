@@ -297,3 +297,11 @@ def test_section_with_swing_foot_below_ground_is_rejected(model):
     ctx = MapContext.build(BENCHMARK, model, 20.0)
     y, s = ctx(x)
     assert s == st.SWING_FOOT_BELOW_GROUND
+
+
+def test_degenerate_fixed_ankle_is_rejected():
+    p = BENCHMARK.replace(torso_offset=0.0)
+    with pytest.raises(ValueError, match="torso_offset"):
+        periodic_orbit(p, "fixed_ankle", 20.0)
+    # the fixed hip is fine with d = 0 (its mass matrix stays regular)
+    assert periodic_orbit(p, "fixed_hip", 20.0).exists

@@ -53,6 +53,9 @@ class Model:
     integrate_variational : callable or None
         The same integrator on the state augmented with its sensitivity
         matrix (:mod:`frontal.variational`), for exact Poincare Jacobians.
+    check : callable or None
+        ``check(params)`` raises ``ValueError`` for parameters the model
+        cannot represent (called when a map is built).
     """
 
     name: str
@@ -70,6 +73,7 @@ class Model:
     forces: Callable | None = None
     integrate: Callable | None = None
     integrate_variational: Callable | None = None
+    check: Callable | None = None
     tilt_name: str = "theta"
     description: str = ""
     extra: dict = field(default_factory=dict)

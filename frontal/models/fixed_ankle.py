@@ -13,6 +13,14 @@ def _gains(params, control):
     return {"kp_stance": kp, "kd_stance": kd}
 
 
+def _check(params):
+    """With d = 0 and I = 0 the torso sits on the pelvis line: at zero tilt, l and theta
+    move it the same way and the mass matrix is singular (det = m^2 rho^2 sin^2 theta)."""
+    if params.torso_offset == 0 and params.gyration_radius == 0:
+        raise ValueError("torso_offset = 0 with gyration_radius = 0 makes the fixed-ankle "
+                         "model singular; use torso_offset > 0 or gyration_radius > 0")
+
+
 MODEL = Model(
     name="fixed_ankle", rhs=rigid.rhs, guards=rigid.guards, reset=rigid.reset,
     variant=rigid.FIXED_ANKLE,
@@ -22,4 +30,5 @@ MODEL = Model(
     integrate_variational=_engine_rigid.integrate_variational,
     energy=lambda y, p: rigid.energy(y[0], y[1], y[2], y[3], p), tilt_name="theta_h",
     description="fixed ankle: stance leg vertical, pelvis rotates about the stance hip",
+    check=_check,
 )
