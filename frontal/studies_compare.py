@@ -8,6 +8,7 @@ it in the chapters.
 """
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -27,31 +28,54 @@ def _sets(quick):
     return dict(list(PARAM_SETS.items())[:1]) if quick else PARAM_SETS
 
 
-def comparison_study(active=False, recompute=False, quick=False):
-    """omega_s,min of the three models for the five sets, passive or active."""
+def _compare_one(item, active=False, all_bands=True) -> dict:
+    name, params = item
+    df = compare_models({name: params}, active=active, all_bands=all_bands)
+    return {"rows": df.to_dict("records")}
+
+
+def comparison_study(active=False, recompute=False, quick=False, executor=None):
+    """omega_s,min of the three models for the five sets, passive or active.
+
+    One task per parameter set on :func:`frontal.sweep.map_points` (all cores).
+    """
+    from .sweep import map_points
+
     sets = _sets(quick)
     p = {"sets": {k: v.to_dict() for k, v in sets.items()}, "active": bool(active),
          "all_bands": not quick}
     key = "compare_active" if active else "compare_passive"
-    return cached(key, p, lambda: compare_models(sets, active=active, all_bands=not quick),
-                  recompute=recompute, quick=quick)
+
+    def compute():
+        func = functools.partial(_compare_one, active=active, all_bands=not quick)
+        out = map_points(func, list(sets.items()), executor=executor, progress=False,
+                         key=lambda it: it[0])
+        rows = [r for rs in out["rows"] for r in rs]
+        return pd.DataFrame(rows)
+
+    return cached(key, p, compute, recompute=recompute, quick=quick)
 
 
-def gain_study(recompute=False, quick=False, models=("fixed_hip", "fixed_ankle", "extended")):
+def _gain_point(item) -> dict:
+    model, f = item
+    r = min_stride_frequency(BENCHMARK, model, control=gain_control(model, f))
+    return {"model": model, "factor": f, "omega_min": r.omega, "crossing": r.crossing,
+            "reason": r.reason, "upper_edge": r.upper_edge, "found": r.found}
+
+
+def gain_study(recompute=False, quick=False, models=("fixed_hip", "fixed_ankle", "extended"),
+               executor=None):
     """omega_s,min at the benchmark set against multiples of the paper's stance gains."""
+    from .sweep import map_points
+
     factors = (1.0, 4.0) if quick else GAIN_FACTORS
     models = ("fixed_hip", "fixed_ankle") if quick else models
 
     def compute():
-        rows = []
-        for model in models:
-            for f in factors:
-                control = gain_control(model, f)
-                r = min_stride_frequency(BENCHMARK, model, control=control)
-                rows.append({"model": model, "factor": f, "omega_min": r.omega,
-                             "crossing": r.crossing, "reason": r.reason,
-                             "upper_edge": r.upper_edge, "found": r.found})
-        return pd.DataFrame(rows)
+        items = [(m, f) for m in models for f in factors]
+        out = map_points(_gain_point, items, executor=executor, progress=False)
+        return out[["model", "factor", "omega_min", "crossing", "reason", "upper_edge",
+                    "found"]]
 
     return cached("gain_sweep", {"factors": list(factors), "models": list(models)}, compute,
                   recompute=recompute, quick=quick)
@@ -143,17 +167,21 @@ LEG_MASS_OFFSETS = (0.15, 0.3, 0.45, 0.6)
 """l_m (m) values for the extended model's leg-mass position study (default 0.3 m)."""
 
 
-def leg_mass_offset_study(recompute=False, quick=False):
+def _offset_point(lm) -> dict:
+    r = min_stride_frequency(BENCHMARK.replace(leg_mass_offset=lm), "extended")
+    return {"leg_mass_offset": lm, "omega_min": r.omega, "crossing": r.crossing,
+            "reason": r.reason, "upper_edge": r.upper_edge}
+
+
+def leg_mass_offset_study(recompute=False, quick=False, executor=None):
     """Extended model: omega_s,min at the benchmark set against the leg-mass offset l_m."""
+    from .sweep import map_points
+
     offsets = (0.3,) if quick else LEG_MASS_OFFSETS
 
     def compute():
-        rows = []
-        for lm in offsets:
-            r = min_stride_frequency(BENCHMARK.replace(leg_mass_offset=lm), "extended")
-            rows.append({"leg_mass_offset": lm, "omega_min": r.omega, "crossing": r.crossing,
-                         "reason": r.reason, "upper_edge": r.upper_edge})
-        return pd.DataFrame(rows)
+        out = map_points(_offset_point, list(offsets), executor=executor, progress=False)
+        return out[["leg_mass_offset", "omega_min", "crossing", "reason", "upper_edge"]]
 
     return cached("leg_mass_offset", {"offsets": list(offsets)}, compute,
                   recompute=recompute, quick=quick)

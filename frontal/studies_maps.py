@@ -77,12 +77,18 @@ def design_command(params: dict, models="all") -> list:
 
 
 def _run_design(sets, models) -> pd.DataFrame:
-    rows = []
-    for name, (params, source) in sets.items():
+    """One ``python -m frontal design`` process per set, as many at once as there are cores."""
+    import os
+    from concurrent.futures import ThreadPoolExecutor
+
+    def run(item):
+        name, (params, source) = item
         out = subprocess.run(design_command(params, models), capture_output=True, text=True,
                              check=True, timeout=1800)
-        for r in json.loads(out.stdout):
-            rows.append({"set": name, **params, **r, "source": source})
+        return [{"set": name, **params, **r, "source": source} for r in json.loads(out.stdout)]
+
+    with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
+        rows = [r for rs in pool.map(run, sets.items()) for r in rs]
     return pd.DataFrame(rows)
 
 
