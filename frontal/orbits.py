@@ -23,6 +23,16 @@ DEFAULT_ATOL = 1e-12
 MAX_STEPS = 200_000
 
 
+def map_inputs(params, model, omega, control=None):
+    """Validated model, stride frequency and packed parameters for a Poincare map."""
+    model = get_model(model)
+    omega = check_omega(omega)
+    if model.check is not None:
+        model.check(params)
+    gains = model.default_gains(params, control)
+    return model, omega, pack(params, omega, gains, variant=model.variant)
+
+
 def section_status(model, x, psi0, p) -> int:
     """Why ``x`` is not a valid single-support section state (0 when it is).
 
@@ -54,12 +64,7 @@ class MapContext:
 
     @classmethod
     def build(cls, params, model, omega, control=None, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL):
-        model = get_model(model)
-        omega = check_omega(omega)
-        if model.check is not None:
-            model.check(params)
-        gains = model.default_gains(params, control)
-        p = pack(params, omega, gains, variant=model.variant)
+        model, omega, p = map_inputs(params, model, omega, control)
         return cls(model=model, params=params, omega=omega, p=p, rtol=rtol, atol=atol)
 
     @property

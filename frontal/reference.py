@@ -38,10 +38,10 @@ from scipy.integrate import solve_ivp
 
 from . import status as st
 from .engine import MAX_GUARDS
-from .layout import P_T, pack
+from .layout import P_T
 from .models import get_model
-from .orbits import DEFAULT_ATOL, DEFAULT_RTOL, OrbitResult, section_status, shoot
-from .params import ModelParams, check_omega
+from .orbits import DEFAULT_ATOL, DEFAULT_RTOL, OrbitResult, map_inputs, section_status, shoot
+from .params import ModelParams
 
 DEFAULT_METHOD = "DOP853"
 """SciPy integrator of the reference route (8th order, suits tight tolerances)."""
@@ -238,10 +238,7 @@ class ReferenceMap:
     def build(cls, params, model, omega, control=None, method=DEFAULT_METHOD,
               rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL):
         """Pack ``params`` at stride frequency ``omega`` (rad/s) for ``model``."""
-        model = get_model(model)
-        omega = check_omega(omega)
-        gains = model.default_gains(params, control)
-        p = pack(params, omega, gains, variant=model.variant)
+        model, omega, p = map_inputs(params, model, omega, control)
         return cls(model=model, params=params, omega=omega, p=p, method=method, rtol=rtol,
                    atol=atol)
 
