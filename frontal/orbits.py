@@ -33,6 +33,21 @@ def map_inputs(params, model, omega, control=None):
     return model, omega, pack(params, omega, gains, variant=model.variant)
 
 
+def section_psi0(params) -> float:
+    """Stance-clock offset at the Poincare section: the swing leg is at phase s/2."""
+    return params.swing_fraction / 2 + 0.5
+
+
+def half_stride_status(status, n_touchdown, n_switch, phase) -> int:
+    """A flow's status as a step of the map: one touchdown, one switch, ending in single support."""
+    if status == 0:
+        if n_touchdown == 0:
+            return st.NO_TOUCHDOWN
+        if phase != 0 or n_switch == 0:
+            return st.NO_LIFTOFF
+    return int(status)
+
+
 def section_status(model, x, psi0, p) -> int:
     """Why ``x`` is not a valid single-support section state (0 when it is).
 
@@ -73,8 +88,7 @@ class MapContext:
 
     @property
     def psi0(self) -> float:
-        """Stance-clock offset at the section: the swing leg is at phase s/2."""
-        return self.params.swing_fraction / 2 + 0.5
+        return section_psi0(self.params)
 
     def flow(self, x, t1=None, record=False, max_touchdowns=1):
         m = self.model
@@ -102,12 +116,7 @@ class MapContext:
         if s0:
             return np.asarray(x, dtype=float).copy(), s0
         y, t, phase, psi, status, n_td, n_sw = self.flow(x)[:7]
-        if status == 0:
-            if n_td == 0:
-                status = st.NO_TOUCHDOWN
-            elif phase != 0 or n_sw == 0:
-                status = st.NO_LIFTOFF
-        return y, int(status)
+        return y, half_stride_status(status, n_td, n_sw, phase)
 
 
 @dataclass

@@ -40,7 +40,8 @@ from . import status as st
 from .engine import MAX_GUARDS
 from .layout import P_T
 from .models import get_model
-from .orbits import DEFAULT_ATOL, DEFAULT_RTOL, OrbitResult, map_inputs, section_status, shoot
+from .orbits import (DEFAULT_ATOL, DEFAULT_RTOL, OrbitResult, half_stride_status, map_inputs,
+                     section_psi0, section_status, shoot)
 from .params import ModelParams
 
 DEFAULT_METHOD = "DOP853"
@@ -249,8 +250,8 @@ class ReferenceMap:
 
     @property
     def psi0(self) -> float:
-        """Stance-clock offset at the section: the swing leg is at phase s/2."""
-        return self.params.swing_fraction / 2 + 0.5
+        """Stance-clock offset at the section (:func:`frontal.orbits.section_psi0`)."""
+        return section_psi0(self.params)
 
     def flow(self, x, t1=None, max_touchdowns=1) -> HalfStride:
         """Flow from the section state ``x`` over half a stride (or to ``t1``)."""
@@ -267,13 +268,7 @@ class ReferenceMap:
         if s0:
             return np.asarray(x, dtype=float).copy(), s0
         out = self.flow(x)
-        status = out.status
-        if status == 0:
-            if out.n_touchdown == 0:
-                status = st.NO_TOUCHDOWN
-            elif out.phase != 0 or out.n_switch == 0:
-                status = st.NO_LIFTOFF
-        return out.y, int(status)
+        return out.y, half_stride_status(out.status, out.n_touchdown, out.n_switch, out.phase)
 
     def describe(self, x):
         """Phase durations (s) and step width (m) along the half stride from ``x``."""
