@@ -74,6 +74,12 @@ def stability_map(params: ModelParams, model="fixed_hip", omegas=None, executor=
     """
     from .sweep import map_points
 
+    from . import validation
+
+    validation.model_params(params)
+    m = validation.model(model)
+    model = m.name
+    m.default_gains(params, control)
     if len(grid) != 1:
         raise ValueError(f"give exactly one grid parameter, e.g. hip_width=[...], got {sorted(grid)}")
     (name, values), = grid.items()
@@ -81,10 +87,8 @@ def stability_map(params: ModelParams, model="fixed_hip", omegas=None, executor=
         raise ValueError(f"grid parameter must be one of {GRID_NAMES}, got {name!r}")
     if omegas is None:
         raise ValueError("omegas (rad/s) must be given")
-    omegas = [float(o) for o in np.atleast_1d(omegas)]
-    if not omegas or min(omegas) <= 0:
-        raise ValueError("omegas must be positive stride frequencies (rad/s)")
-    values = [float(v) for v in np.atleast_1d(values)]
+    omegas = validation.finite_list("omegas", omegas, lo=0, lo_open=True)
+    values = validation.finite_list(name, values)
     func = functools.partial(_column, params=params, model=model, omegas=omegas, name=name,
                              control=control)
     cols = map_points(func, values, executor=executor, progress=progress,
@@ -92,13 +96,14 @@ def stability_map(params: ModelParams, model="fixed_hip", omegas=None, executor=
                       meta={"params": params.to_dict(), "model": str(model),
                             "omegas": omegas, "name": name, "control": control})
     rows = []
-    for c in cols.itertuples():
-        if getattr(c, "ok", True) and isinstance(getattr(c, "rows", None), list):
-            rows.extend(c.rows)
-        else:
-            rows.extend({name: c.value, "omega": om, "max_multiplier": math.nan,
+    for value, c in zip(values, cols.to_dict("records")):
+        ok = c.get("ok", True)
+        if (ok is True or ok == 1) and isinstance(c.get("rows"), list):
+            rows.extend(c["rows"])
+        else:  # a failed column keeps its grid value and says why, one row per frequency
+            rows.extend({name: value, "omega": om, "max_multiplier": math.nan,
                          "stable": False, "dominant": "none", "status": -1,
-                         "reason": str(getattr(c, "reason", "error"))} for om in omegas)
+                         "reason": str(c.get("reason", "error"))} for om in omegas)
     df = pd.DataFrame(rows).sort_values([name, "omega"], ignore_index=True)
     df.attrs.update({"model": str(model), "grid": name})
     return df

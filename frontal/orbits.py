@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import status as st
+from . import validation
 from .engine import integrate
 from .layout import P_T, pack
 from .models import get_model
@@ -416,6 +417,7 @@ def periodic_orbit(params: ModelParams, model="fixed_hip", omega: float = 20.0, 
     -------
     OrbitResult
     """
+    validation.check_orbit(params, model, omega, guess=guess, method=method, control=control, rtol=rtol, atol=atol, tol=tol, multipliers=multipliers, jacobian=jacobian, describe_orbit=describe_orbit)  # noqa: E501
     ctx = MapContext.build(params, model, omega, control, rtol, atol)
     return shoot(ctx, params, guess=guess, method=method, control=control, tol=tol,
                  multipliers=multipliers, jacobian=jacobian, describe_orbit=describe_orbit,

@@ -1,13 +1,16 @@
 """Model parameters: one frozen, validated dataclass in SI units.
 
 The conventions (neutral-length profile, damping, torso offset) follow
-``shared/MODEL_NOTES.md``; the defaults are the paper's fixed values
+the book's modelling conventions; the defaults are the paper's fixed values
 (damping ratio 0.1, retraction 1/5 of l0, torso offset 0.2 m).
 """
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import asdict, dataclass, replace
+
+from . import validation
 
 GRAVITY = 9.81
 """Gravitational acceleration g (m/s²)."""
@@ -16,23 +19,32 @@ PROFILES = ("quintic", "sinusoid")
 """Available shapes of the neutral-length retraction (quintic is the paper's)."""
 
 
+LIMITS = {
+    "mass": (1e-6, 1e6, True, False),
+    "stiffness": (0.0, 1e12, True, False),
+    "leg_length": (1e-3, 1e3, False, False),
+    "hip_width": (0.0, 1e3, True, False),
+    "torso_offset": (0.0, 1e3, False, False),
+    "damping_ratio": (0.0, 2.0, False, False),
+    "retraction": (0.0, 1.0, False, True),
+    "swing_fraction": (0.0, 0.5, True, False),
+    "gyration_radius": (0.0, 1e3, False, False),
+    "leg_mass_fraction": (0.0, 0.5, False, True),
+    "leg_mass_offset": (0.0, 1e3, False, False),
+}
+"""Allowed range of each numeric field: (low, high, low end open, high end open).
+
+The outer bounds (1e-6 to 1e6 kg, up to 1e3 m, ...) are far outside any legged
+system; they keep the integrator's step sizes and the frequencies inside the
+range that double precision resolves."""
+
+MAX_NATURAL_FREQUENCY = 1e4
+"""Largest supported omega_n = sqrt(k/m) (rad/s)."""
+
+
 def _check(name: str, value, lo=None, hi=None, lo_open=False, hi_open=False):
-    """Raise ``ValueError`` naming ``name`` unless ``value`` is finite and in range."""
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
-    lo_s = "(" if lo_open else "["
-    hi_s = ")" if hi_open else "]"
-    rng = f"{lo_s}{'-inf' if lo is None else lo}, {'inf' if hi is None else hi}{hi_s if hi is not None else ')'}"
-    if not math.isfinite(v):
-        raise ValueError(f"{name} must be finite, allowed range {rng}, got {value!r}")
-    bad = (lo is not None and (v < lo or (lo_open and v == lo))) or (
-        hi is not None and (v > hi or (hi_open and v == hi))
-    )
-    if bad:
-        raise ValueError(f"{name} = {v:g} is outside its allowed range {rng}")
-    return v
+    """Raise ``ValueError`` naming ``name`` unless ``value`` is a finite real number in range."""
+    return validation.number(name, value, lo, hi, lo_open=lo_open, hi_open=hi_open)
 
 
 @dataclass(frozen=True)
@@ -86,21 +98,9 @@ class ModelParams:
 
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731 (frozen)
-        set_("mass", _check("mass", self.mass, 0, None, lo_open=True))
-        set_("stiffness", _check("stiffness", self.stiffness, 0, None, lo_open=True))
-        set_("leg_length", _check("leg_length", self.leg_length, 0, None, lo_open=True))
-        set_("hip_width", _check("hip_width", self.hip_width, 0, None, lo_open=True))
-        set_("torso_offset", _check("torso_offset", self.torso_offset, 0, None))
-        set_("damping_ratio", _check("damping_ratio", self.damping_ratio, 0, 2))
-        set_("retraction", _check("retraction", self.retraction, 0, 1, hi_open=True))
-        set_("swing_fraction",
-             _check("swing_fraction", self.swing_fraction, 0, 0.5, lo_open=True))
-        set_("gyration_radius", _check("gyration_radius", self.gyration_radius, 0, None))
-        set_("leg_mass_fraction",
-             _check("leg_mass_fraction", self.leg_mass_fraction, 0, 0.5, hi_open=True))
-        set_("leg_mass_offset", _check("leg_mass_offset", self.leg_mass_offset, 0, None))
-        if self.profile not in PROFILES:
-            raise ValueError(f"profile must be one of {PROFILES}, got {self.profile!r}")
+        for name, (lo, hi, lo_open, hi_open) in LIMITS.items():
+            set_(name, _check(name, getattr(self, name), lo, hi, lo_open, hi_open))
+        validation.choice("profile", self.profile, PROFILES)
         if self.leg_mass_offset >= self.leg_length * (1 - self.retraction):
             raise ValueError(
                 f"leg_mass_offset = {self.leg_mass_offset:g} must be below the fully "
@@ -112,6 +112,14 @@ class ModelParams:
                 f"{self.mass:g} kg and leg_length = {self.leg_length:g} m: the static "
                 f"leg length l0 - m g / k must be > 0, i.e. stiffness > "
                 f"{self.mass * GRAVITY / self.leg_length:g} N/m")
+        if self.natural_frequency > MAX_NATURAL_FREQUENCY:
+            raise ValueError(
+                f"natural frequency sqrt(stiffness/mass) = {self.natural_frequency:g} rad/s "
+                f"is outside its supported range (0, {MAX_NATURAL_FREQUENCY:g}] rad/s")
+        if self.hip_width > self.leg_length:
+            warnings.warn(f"hip_width = {self.hip_width:g} m is larger than leg_length = "
+                          f"{self.leg_length:g} m: the models hold, but such a body is far "
+                          "from any legged system the paper describes", UserWarning, stacklevel=3)
 
     # ---- derived quantities -------------------------------------------------
     @property
@@ -178,6 +186,8 @@ class ModelParams:
 
     @classmethod
     def from_dict(cls, d: dict) -> "ModelParams":
+        if not isinstance(d, dict):
+            raise ValueError(f"parameters must be a dict of ModelParams fields, got {d!r}")
         names = set(cls.__dataclass_fields__)
         unknown = set(d) - names
         if unknown:
@@ -191,5 +201,5 @@ BENCHMARK = ModelParams(mass=80.0, stiffness=10_000.0, leg_length=0.9, hip_width
 
 def check_omega(omega, name="omega") -> float:
     """Validate a stride frequency (rad/s)."""
-    return _check(name, omega, 0, None, lo_open=True)
+    return validation.omega(omega, name)
 

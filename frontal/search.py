@@ -13,6 +13,7 @@ import numpy as np
 import pandas as pd
 
 from . import status as st
+from . import validation
 from .models import get_model
 from .orbits import OrbitResult, periodic_orbit
 from .params import ModelParams
@@ -154,6 +155,7 @@ def min_stride_frequency(params: ModelParams, model="fixed_hip", control=None,
     -------
     MinFrequencyResult
     """
+    validation.check_search(params, model, control=control, omega_max=omega_max, omega_min=omega_min, step=step, resolution=resolution, rtol=rtol, atol=atol)  # noqa: E501
     model = get_model(model)
     if resolution <= 0 or not math.isfinite(resolution):
         raise ValueError(f"resolution must be > 0 rad/s, got {resolution!r}")

@@ -93,10 +93,16 @@ def load_checkpoint(path) -> tuple[dict, dict]:
     path = Path(path)
     if not path.exists():
         return {}, {}
-    with open(path, "rb") as fh:
-        data = pickle.load(fh)
-    if not isinstance(data, dict) or data.get("version") != CHECKPOINT_VERSION:
-        raise ValueError(f"{path} is not a frontal.sweep checkpoint (version {CHECKPOINT_VERSION})")
+    try:
+        with open(path, "rb") as fh:
+            data = pickle.load(fh)
+    except Exception as exc:  # noqa: BLE001 - any unpickling failure means a damaged file
+        raise ValueError(f"checkpoint {path} is damaged and cannot be read "
+                         f"({type(exc).__name__}: {exc}); delete it to start afresh") from None
+    if not isinstance(data, dict) or data.get("version") != CHECKPOINT_VERSION \
+            or not isinstance(data.get("rows"), dict) or not isinstance(data.get("meta", {}), dict):
+        raise ValueError(f"checkpoint {path} is not a frontal.sweep checkpoint "
+                         f"(version {CHECKPOINT_VERSION}); delete it or use another file")
     return data.get("meta", {}), data["rows"]
 
 
@@ -160,6 +166,40 @@ def _run_batch(func, batch):
         row["time_s"] = time.perf_counter() - t0
         out.append((i, row))
     return out
+
+
+def _die_with_parent(parent_pid: int) -> None:
+    """Process-pool initializer: end this worker when the parent process goes away.
+
+    On Linux the kernel sends SIGTERM at the parent's death (``PR_SET_PDEATHSIG``);
+    elsewhere, and as a fallback, a daemon thread polls the parent's pid.
+    """
+    import signal
+    import threading
+
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signal.SIGTERM), 0, 0, 0)  # PR_SET_PDEATHSIG
+    except Exception:  # noqa: BLE001 - not Linux: the thread below does it
+        pass
+    if os.getppid() != parent_pid:  # the parent died before prctl took effect
+        os._exit(1)
+
+    def watch():
+        while True:
+            time.sleep(1.0)
+            if os.getppid() != parent_pid:
+                os._exit(1)
+
+    threading.Thread(target=watch, daemon=True, name="frontal-parent-watch").start()
+
+
+def process_pool(max_workers=None) -> cf.ProcessPoolExecutor:
+    """A process pool whose workers end when this process ends (even on SIGKILL)."""
+    return cf.ProcessPoolExecutor(max_workers=max_workers or os.cpu_count() or 1,
+                                  initializer=_die_with_parent, initargs=(os.getpid(),))
 
 
 def _n_workers(executor) -> int:
@@ -226,7 +266,21 @@ def map_points(func, items, executor=None, progress=True, checkpoint=None, key=N
     """
     from tqdm.auto import tqdm
 
-    items = list(items)
+    from . import validation
+
+    if not callable(func):
+        raise ValueError(f"func must be callable, got {func!r}")
+    opts = validation.sweep_options(batch_size=batch_size, checkpoint_interval=checkpoint_interval,
+                                    max_pending=max_pending, progress=progress)
+    batch_size, max_pending = opts["batch_size"], opts["max_pending"]
+    checkpoint_interval = opts["checkpoint_interval"]
+    if executor is not None and executor != "serial" and not hasattr(executor, "submit"):
+        raise ValueError(f"executor must be None, 'serial' or a concurrent.futures.Executor, "
+                         f"got {executor!r}")
+    try:
+        items = list(items)
+    except TypeError:
+        raise ValueError(f"items must be an iterable of points, got {items!r}") from None
     key = key or _default_key
     keys = [key(it) for it in items]
     ckpt = _Checkpoint(checkpoint, meta, checkpoint_interval)
@@ -243,7 +297,7 @@ def map_points(func, items, executor=None, progress=True, checkpoint=None, key=N
     if executor == "serial":
         executor = SerialExecutor()
     elif own and todo:
-        executor = cf.ProcessPoolExecutor(max_workers=os.cpu_count() or 1)
+        executor = process_pool()
     workers = _n_workers(executor) if todo else 1
     if batch_size is None:
         batch_size = max(1, min(16, math.ceil(len(todo) / (4 * workers))))
@@ -304,6 +358,33 @@ def map_points(func, items, executor=None, progress=True, checkpoint=None, key=N
 # ---------------------------------------------------------------------------
 # minimum stride frequency sweep
 # ---------------------------------------------------------------------------
+SEARCH_KEYS = ("control", "omega_max", "omega_min", "step", "resolution", "rtol", "atol")
+"""Keyword arguments of :func:`sweep` passed on to the search."""
+
+
+def _check_search_kwargs(model, kwargs):
+    """Options shared by every point are checked once, before any point runs."""
+    from . import validation
+    from .params import BENCHMARK
+
+    unknown = set(kwargs) - set(SEARCH_KEYS)
+    if unknown:
+        known = SEARCH_KEYS + ("batch_size", "checkpoint_interval", "desc", "max_pending")
+        raise ValueError(f"unknown sweep option(s) {sorted(unknown)}; known: {', '.join(known)}")
+    validation.model(model).default_gains(BENCHMARK, kwargs.get("control"))
+    if kwargs.get("rtol") is not None:
+        validation.number("rtol", kwargs["rtol"], validation.MIN_RTOL, 1, hi_open=True)
+    if kwargs.get("atol") is not None:
+        validation.number("atol", kwargs["atol"], 0, 1, lo_open=True, hi_open=True)
+    if kwargs.get("omega_max") is not None:  # otherwise it depends on the point
+        validation.search_options(omega_max=kwargs["omega_max"], omega_min=kwargs.get("omega_min"),
+                                  step=kwargs.get("step"), resolution=kwargs.get("resolution", 0.01))
+    else:
+        validation.number("resolution", kwargs.get("resolution", 0.01), 0, None, lo_open=True)
+        if kwargs.get("step") is not None:
+            validation.number("step", kwargs["step"], 0, None, lo_open=True)
+
+
 def _as_params(point):
     from .params import ModelParams
 
@@ -315,9 +396,13 @@ def _as_params(point):
 
 
 def _point_fields(point) -> dict:
+    from .params import ModelParams
+
     if isinstance(point, Mapping):
         return dict(point)
-    return point.to_dict()
+    if isinstance(point, ModelParams):
+        return point.to_dict()
+    return {"point": repr(point)}  # not a point at all: kept for its error row
 
 
 def min_frequency_row(point, model="fixed_hip", kwargs=None) -> dict:
@@ -351,7 +436,7 @@ def _params_key(point):
         fields = _as_params(point).to_dict()
     except Exception:  # noqa: BLE001 - an invalid point is keyed by what was given
         fields = _point_fields(point)
-    return tuple(sorted(fields.items()))
+    return tuple(sorted((str(k), repr(v)) for k, v in fields.items()))
 
 
 def sweep(params_list, model="fixed_hip", executor=None, progress=True, checkpoint=None,
@@ -380,11 +465,18 @@ def sweep(params_list, model="fixed_hip", executor=None, progress=True, checkpoi
         ``crossing``, ``reason``, ...), ``ok`` (False when the point raised;
         ``reason`` then says why) and ``time_s``.
     """
+    from . import validation
     from .models import Model, canonical_name
+    from .params import ModelParams
 
+    if isinstance(params_list, (ModelParams, Mapping, str, bytes)) or params_list is None:
+        raise ValueError("params_list must be an iterable of ModelParams (or dicts of their "
+                         f"fields), got {params_list!r:.80}")
     mp_kw = {k: kwargs.pop(k) for k in ("batch_size", "checkpoint_interval", "desc",
                                          "max_pending") if k in kwargs}
-    model = model.name if isinstance(model, Model) else canonical_name(model)
+    model = model.name if isinstance(model, Model) else canonical_name(
+        validation.text("model", model))
+    _check_search_kwargs(model, kwargs)
     func = functools.partial(min_frequency_row, model=model, kwargs=kwargs)
     meta = {"task": "min_stride_frequency", "model": model, "kwargs": repr(sorted(kwargs.items()))}
     mp_kw.setdefault("desc", f"omega_min {model}")

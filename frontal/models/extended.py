@@ -63,6 +63,7 @@ import numpy as np
 from numba import njit
 
 from .. import status as st
+from .. import validation
 from ..gait import neutral_length
 from ..layout import (P_B, P_D, P_FALL, P_G, P_I, P_K, P_KD_ANK, P_KD_ST, P_KD_SW, P_KP_ANK,
                       P_KP_ST, P_KP_SW, P_L0, P_LM, P_M, P_MLEG, P_RHO, P_T, P_VARIANT)
@@ -91,6 +92,9 @@ firing a spurious touchdown. It moves real touchdowns by ~1e-9 m / 0.1 m/s =
 
 SWING_KP = 400.0
 """Passive swing-hip K_P (N m/rad), middle of the paper's 300-500 range."""
+CONTROL_KEYS = ("kp_ankle", "kp_hip", "kp_swing", "kd_ankle", "kd_hip", "kd_swing", "zeta")
+"""Numeric keys of the extended model's ``control`` (gains >= 0); ``"active"`` takes a bool."""
+
 ACTIVE_GAINS = {"kp_ankle": 150.0, "kp_hip": 300.0, "kp_swing": 500.0}
 """Active stance control K_P (N m/rad), paper section "Combination with active control"."""
 
@@ -459,22 +463,24 @@ def default_gains(params, control=None):
         K_D, which otherwise follow from damping ratio ``zeta`` (default 0.1)
         on :func:`upright_inertias`.
     """
-    ctl = {} if control in (None, False) else ({} if control is True else dict(control))
+    if isinstance(control, bool):
+        control = {"active": control}
+    ctl = validation.gains("extended", control, CONTROL_KEYS, extra_flags=("active",))
     active = bool(control) and ctl.pop("active", True)
-    zeta = float(ctl.pop("zeta", 0.1))
+    zeta = ctl.pop("zeta", 0.1)
     J = upright_inertias(params)
     kp = {"kp_ankle": 0.0, "kp_hip": 0.0, "kp_swing": SWING_KP}
     if active:
         kp.update(ACTIVE_GAINS)
     for key in ("kp_ankle", "kp_hip", "kp_swing"):
         if key in ctl:
-            kp[key] = float(ctl.pop(key))
+            kp[key] = ctl.pop(key)
     kd = {"kd_ankle": _kd(kp["kp_ankle"], J["ankle"], zeta),
           "kd_hip": _kd(kp["kp_hip"], J["hip"], zeta),
           "kd_swing": _kd(kp["kp_swing"], J["swing"], zeta)}
     for key in ("kd_ankle", "kd_hip", "kd_swing"):
         if key in ctl:
-            kd[key] = float(ctl.pop(key))
+            kd[key] = ctl.pop(key)
     if ctl:
         raise ValueError(f"unknown extended-model control keys {sorted(ctl)}")
     return {"kp_ankle": kp["kp_ankle"], "kd_ankle": kd["kd_ankle"],

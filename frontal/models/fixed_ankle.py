@@ -1,15 +1,21 @@
 """Fixed-ankle model (paper Fig. 1b): stance leg vertical, the pelvis pivots on the stance hip."""
 from . import _engine_rigid, rigid
+from .. import validation
 from .base import Model
+
+MODEL_NAME = "fixed_ankle"
+CONTROL_KEYS = ("kp", "kd")
+"""Keys of ``control``: stance PD gains K_P (N m/rad) and K_D (N m s/rad), both >= 0."""
 
 
 def _gains(params, control):
     """Passive by default; ``control={"kp": 300}`` adds the stance-hip PD (paper: 300 N m/rad)."""
-    if not control:
+    ctl = validation.gains(MODEL_NAME, control, CONTROL_KEYS)
+    if not ctl:
         return {}
-    kp = float(control.get("kp", 300.0))
-    kd = control.get("kd")
-    kd = rigid.default_kd(params, rigid.FIXED_ANKLE, kp) if kd is None else float(kd)
+    kp = ctl.get("kp", 300.0)
+    kd = ctl.get("kd")
+    kd = rigid.default_kd(params, rigid.FIXED_ANKLE, kp) if kd is None else kd
     return {"kp_stance": kp, "kd_stance": kd}
 
 
