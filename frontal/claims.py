@@ -20,7 +20,8 @@ import math
 import numpy as np
 import pandas as pd
 
-from .cache import _atomic_write_bytes, data_dir
+from .cache import (QUICK_DIR, SCRATCH_DIR, _atomic_write_bytes, data_dir, file_lock,
+                    is_committed, recompute_requested)
 
 CLAIMS = [
     ("C1", "mass", "ω_s,min falls as mass rises (50–100 kg), nonlinearly, in both simple models", "trend"),
@@ -51,7 +52,10 @@ VERDICTS = ("reproduced", "partly", "not", "not yet computed")
 
 
 def _path(quick=False, directory=None):
-    return data_dir(directory) / ("claims.quick.csv" if quick else "claims.csv")
+    d = data_dir(directory)
+    if quick and directory is None and is_committed(d):
+        d = QUICK_DIR  # quick rows never land in the committed data/
+    return d / ("claims.quick.csv" if quick else "claims.csv")
 
 
 def load(quick=False, directory=None) -> pd.DataFrame:
@@ -79,15 +83,43 @@ def record(rows, chapter: str, quick: bool = False, directory=None) -> pd.DataFr
     badv = set(new["verdict"]) - set(VERDICTS)
     if badv:
         raise ValueError(f"verdict must be one of {VERDICTS}, got {sorted(badv)}")
-    old = load(quick, directory)
-    old = old[~old["id"].isin(new["id"])]
-    out = pd.concat([old, new[COLUMNS].astype(str)], ignore_index=True)
-    out["_o"] = out["id"].map({c: i for i, c in enumerate(CLAIM_IDS)})
-    out = out.sort_values("_o").drop(columns="_o")
-    buf = io.StringIO()
-    out.to_csv(buf, index=False)
-    _atomic_write_bytes(_path(quick, directory), buf.getvalue().encode())
+    path = _write_path(quick, directory)
+    # read, merge and write under one lock: two chapters recording at once lose no row
+    with file_lock(path.parent, path.name):
+        old = _read(path)
+        old = old[~old["id"].isin(new["id"])]
+        out = pd.concat([old, new[COLUMNS].astype(str)], ignore_index=True)
+        out["_o"] = out["id"].map({c: i for i, c in enumerate(CLAIM_IDS)})
+        out = out.sort_values("_o").drop(columns="_o")
+        buf = io.StringIO()
+        out.to_csv(buf, index=False)
+        payload = buf.getvalue().encode()
+        try:
+            unchanged = path.read_bytes() == payload
+        except OSError:
+            unchanged = False
+        if not unchanged:
+            _atomic_write_bytes(path, payload)
     return out
+
+
+def _read(path) -> pd.DataFrame:
+    try:
+        return pd.read_csv(path, dtype=str, keep_default_na=False)
+    except (FileNotFoundError, pd.errors.EmptyDataError):
+        return pd.DataFrame(columns=COLUMNS)
+
+
+def _write_path(quick=False, directory=None):
+    """Where :func:`record` writes: as :func:`_path`, but the committed ``data/`` only
+    during a full recompute (quick rows go to the quick directory, other rows to
+    the scratch directory)."""
+    from . import validation
+
+    path = _path(validation.flag("quick", quick), directory)
+    if directory is None and is_committed(path.parent) and not recompute_requested():
+        return SCRATCH_DIR / path.name
+    return path
 
 
 def ledger(quick: bool = False, directory=None) -> pd.DataFrame:
