@@ -1,0 +1,191 @@
+"""Spot check of the committed results: a few rows of every committed table recomputed.
+
+Rows are chosen deterministically (the first and the middle eligible row,
+cheap models first) and compared with the committed value within the
+resolution of the search that produced it. A committed table without a check
+here fails the test, so a new study cannot skip it.
+"""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from frontal import BENCHMARK, ModelParams
+from frontal.cache import DATA_DIR
+from frontal.orbits import periodic_orbit
+from frontal.search import min_stride_frequency
+
+MULTIPLIER_TOL = 1e-6
+"""|max|mu|| of one orbit solved afresh (Newton residual 1e-10)."""
+
+FIELDS = list(ModelParams.__dataclass_fields__)
+
+
+def _table(key):
+    meta = json.loads((DATA_DIR / f"{key}.json").read_text())
+    return pd.read_csv(DATA_DIR / f"{key}.csv"), meta
+
+
+def _picks(df):
+    """First and middle row (deterministic)."""
+    if not len(df):
+        return df
+    return df.iloc[sorted({0, len(df) // 2})]
+
+
+def _same_edge(ours, theirs, resolution):
+    if not math.isfinite(theirs):
+        assert not math.isfinite(ours), (ours, theirs)
+        return
+    assert abs(ours - theirs) <= resolution * 1.0001 + 1e-9, (ours, theirs, resolution)
+
+
+def _sweep_rows(key):
+    df, meta = _table(key)
+    res = float(meta["parameters"].get("resolution", 0.01))
+    ok = df[df.model.isin(["fixed_hip", "fixed_ankle"]) & df.ok.astype(bool)
+            & (df.crossing != "none") & np.isfinite(df.omega_min)]
+    for _, row in _picks(ok).iterrows():
+        p = ModelParams(**{f: (row[f] if f == "profile" else float(row[f])) for f in FIELDS})
+        r = min_stride_frequency(p, row.model, resolution=res)
+        _same_edge(r.omega, float(row.omega_min), max(res, row.bracket_high - row.bracket_low))
+    return len(_picks(ok))
+
+
+def _map_rows(key):
+    from frontal.maps import with_value
+
+    df, meta = _table(key)
+    name = next(c for c in df.columns if c not in ("omega", "max_multiplier", "stable",
+                                                    "dominant", "status", "reason"))
+    model = meta["parameters"]["model"]
+    values = sorted(df[name].unique())
+    picks = [values[0], values[len(values) // 2]] if model != "extended" else [values[0]]
+    base = ModelParams(**meta["parameters"]["base"])
+    for v in picks:
+        # the top frequency of a column is solved from scratch (later ones continue from it)
+        row = df[df[name] == v].sort_values("omega").iloc[-1]
+        r = periodic_orbit(with_value(base, name, float(v)), model, float(row.omega),
+                           describe_orbit=False)
+        assert int(r.status) == int(row.status), (key, v, r.status, row.status)
+        if r.exists:
+            assert abs(r.max_multiplier - row.max_multiplier) <= MULTIPLIER_TOL
+    return len(picks)
+
+
+def _branches(key):
+    df, _ = _table(key)
+    n = 0
+    for model, g in df.groupby("model"):
+        top = g.sort_values("omega").iloc[-1]
+        r = periodic_orbit(BENCHMARK, model, float(top.omega), describe_orbit=False)
+        assert abs(r.max_multiplier - top.max_multiplier) <= MULTIPLIER_TOL
+        _same_edge(min_stride_frequency(BENCHMARK, model).omega, float(g.omega_min.iloc[0]),
+                   0.01)
+        n += 1
+    return n
+
+
+def _thresholds(key):
+    from frontal.studies import threshold_widths
+
+    df, meta = _table(key)
+    prm = meta["parameters"]
+    base = ModelParams(**prm["base"])
+    row = df[np.isfinite(df.w_min) & (df.model == "fixed_hip")].iloc[0]
+    hi = prm["hi"][row.model] if isinstance(prm["hi"], dict) else prm["hi"]
+    ours = threshold_widths(base, [float(row.leg_length)], [float(row.omega_n)],
+                            models=(row.model,), hi=hi, resolution=prm["resolution"])
+    _same_edge(float(ours.w_min.iloc[0]), float(row.w_min), prm["resolution"])
+    return 1
+
+
+def _conventions(key):
+    from frontal.studies import SWEEP_BASE
+
+    df, _ = _table(key)
+    rows = df[(df.variant == "baseline") & np.isfinite(df.omega_min)]
+    for _, row in _picks(rows).iterrows():
+        p = SWEEP_BASE.with_natural_frequency(float(row.omega_n), keep="stiffness").replace(
+            hip_width=float(row.hip_width))
+        _same_edge(min_stride_frequency(p, row.model).omega, float(row.omega_min), 0.01)
+    return len(_picks(rows))
+
+
+def _compare(key):
+    from frontal.studies_extended import ACTIVE_CONTROL
+
+    df, meta = _table(key)
+    active = bool(meta["parameters"]["active"])
+    first = df.set.iloc[0]
+    rows = df[(df.set == first) & df.model.isin(["fixed_hip", "fixed_ankle"])]
+    for _, row in rows.iterrows():
+        p = ModelParams(**meta["parameters"]["sets"][first])
+        r = min_stride_frequency(p, row.model,
+                                 control=ACTIVE_CONTROL[row.model] if active else None)
+        _same_edge(r.omega, float(row.omega_min), 0.01)
+    return len(rows)
+
+
+def _gains(key):
+    from frontal.studies_compare import _gain_point
+
+    df, _ = _table(key)
+    rows = _picks(df[df.model.isin(["fixed_hip", "fixed_ankle"])])
+    for _, row in rows.iterrows():
+        _same_edge(_gain_point((row.model, float(row.factor)))["omega_min"],
+                   float(row.omega_min), 0.01)
+    return len(rows)
+
+
+def _leg_mass_offset(key):
+    from frontal.studies_compare import _offset_point
+
+    df, _ = _table(key)
+    row = df.iloc[0]  # extended model: one row
+    _same_edge(_offset_point(float(row.leg_mass_offset))["omega_min"], float(row.omega_min), 0.01)
+    return 1
+
+
+def _design(key):
+    from frontal.design import band_summary
+
+    df, _ = _table(key)
+    row = df[df.model == "fixed_hip"].iloc[0]
+    p = ModelParams(**{f: float(row[f]) for f in ("mass", "stiffness", "leg_length",
+                                                   "hip_width")})
+    ours = band_summary(p, "fixed_hip")
+    _same_edge(ours["omega_min"], float(row.omega_min), 0.01)
+    return 1
+
+
+CHECKS = {
+    **{k: _sweep_rows for k in ("mass_sweep", "inertia_sweep", "stiffness_sweep",
+                                "leg_length_sweep", "hip_width_sweep", "random_models_seed1",
+                                "random_models_seed2", "same_natural_frequency")},
+    **{k: _map_rows for k in ("map_fixed_hip_hip_width", "map_fixed_hip_natural_frequency",
+                              "map_fixed_ankle_hip_width", "map_fixed_ankle_natural_frequency",
+                              "map_extended_hip_width")},
+    "branches": _branches, "threshold_widths": _thresholds,
+    "threshold_widths_models": _thresholds, "conventions": _conventions,
+    "compare_passive": _compare, "compare_active": _compare, "gain_sweep": _gains,
+    "leg_mass_offset": _leg_mass_offset, "design": _design,
+}
+
+COMMITTED = sorted(p.stem for p in Path(DATA_DIR).glob("*.json") if not p.stem.endswith(".quick"))
+
+
+def test_every_committed_table_has_a_spot_check():
+    assert sorted(set(COMMITTED) - set(CHECKS)) == []
+
+
+@pytest.mark.parametrize("key", COMMITTED)
+def test_spot_check(key):
+    if key not in CHECKS:
+        pytest.fail(f"no spot check for {key}")
+    assert CHECKS[key](key) >= 1, f"{key}: no eligible row to recompute"
