@@ -157,9 +157,10 @@ INFRASTRUCTURE = ("frontal.cache", "frontal.validation", "frontal.reproduce", "f
 study part of a fingerprint."""
 
 
-def core_files() -> list[Path]:
-    """The source files of :data:`CORE_MODULES`, sorted by their path in the package."""
-    pkg = Path(__file__).resolve().parent
+def core_files(pkg=None) -> list[Path]:
+    """The source files of :data:`CORE_MODULES` in package directory ``pkg`` (default:
+    this package), sorted by their path inside the package."""
+    pkg = Path(pkg) if pkg is not None else Path(__file__).resolve().parent
     out = set()
     for m in CORE_MODULES:
         if m.endswith("/*"):
@@ -169,11 +170,11 @@ def core_files() -> list[Path]:
     return sorted(out, key=lambda p: p.relative_to(pkg).as_posix())
 
 
-def core_hash() -> str:
+def core_hash(pkg=None) -> str:
     """SHA-256 of the numerical core's sources (contents and package-relative paths)."""
-    pkg = Path(__file__).resolve().parent
+    pkg = Path(pkg) if pkg is not None else Path(__file__).resolve().parent
     h = hashlib.sha256()
-    for p in core_files():
+    for p in core_files(pkg):
         h.update(p.relative_to(pkg).as_posix().encode() + b"\0")
         h.update(p.read_bytes() + b"\0")
     return h.hexdigest()
@@ -187,8 +188,9 @@ def _core_module_names() -> set:
     return names
 
 
-def _referenced(fn, core) -> list:
-    """Package functions (outside the core) that ``fn``'s code refers to by name."""
+def _referenced(fn, core, home="frontal") -> list:
+    """Functions of the package (outside the core), or of the study's own module
+    ``home``, that ``fn``'s code refers to by name."""
     out = []
     codes = [fn.__code__]
     mod_globals = getattr(fn, "__globals__", {})
@@ -230,8 +232,8 @@ def _referenced(fn, core) -> list:
         if isinstance(obj, functools.partial):
             obj = obj.func
         mod = getattr(obj, "__module__", "") or ""
-        if inspect.isfunction(obj) and mod.startswith("frontal") and mod not in core \
-                and mod not in INFRASTRUCTURE:
+        if inspect.isfunction(obj) and (mod.startswith("frontal") or mod == home) \
+                and mod not in core and mod not in INFRASTRUCTURE:
             funcs.append(obj)
     return funcs
 
@@ -265,7 +267,7 @@ def study_hash(compute: Callable) -> tuple[str, str]:
             src = ident
         h.update(ident.encode() + b"\0" + src.encode() + b"\0")
         if inspect.isfunction(fn):
-            todo.extend(_referenced(fn, core))
+            todo.extend(_referenced(fn, core, getattr(root, "__module__", "frontal")))
     name = f"{getattr(root, '__module__', '')}.{getattr(root, '__qualname__', repr(root))}"
     return name, h.hexdigest()
 
