@@ -164,3 +164,76 @@ def test_reproduce_chapter_matching():
     r = _cli("reproduce", "--chapter", "99", "--no-build")
     assert r.returncode == 2 and "matches no chapter" in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
+
+
+# ---------------------------------------------------------------- committed data/
+@pytest.fixture
+def fake_repo(tmp_path, monkeypatch):
+    """The committed data/ and the untracked quick/scratch directories, in a temp dir."""
+    from frontal import cache as C
+
+    dirs = {n: tmp_path / n for n in ("data", "quick", "scratch")}
+    monkeypatch.setattr(C, "DATA_DIR", dirs["data"])
+    monkeypatch.setattr(C, "QUICK_DIR", dirs["quick"])
+    monkeypatch.setattr(C, "SCRATCH_DIR", dirs["scratch"])
+    import frontal.claims as claims
+
+    monkeypatch.setattr(claims, "QUICK_DIR", dirs["quick"])
+    monkeypatch.setattr(claims, "SCRATCH_DIR", dirs["scratch"])
+    monkeypatch.delenv("FRONTAL_DATA", raising=False)
+    monkeypatch.setattr(C, "_RECOMPUTE_REQUESTED", False)
+    return dirs
+
+
+def _files(d):
+    return sorted(p.name for p in d.iterdir()) if d.exists() else []
+
+
+def test_quick_and_normal_runs_never_write_committed_data(fake_repo, capsys):
+    from frontal import cache as C
+    from frontal import claims
+
+    frame = lambda: pd.DataFrame({"a": [1.0]})  # noqa: E731
+    C.cached("s", {"n": 1}, frame, quick=True)
+    C.cached("s", {"n": 1}, frame, quick=True, recompute=True)
+    row = {"id": "C1", "paper": "p", "ours": "o", "difference": "", "verdict": "partly",
+           "criterion": "c"}
+    claims.record([row], chapter="03", quick=True)
+    assert _files(fake_repo["data"]) == []
+    assert _files(fake_repo["quick"]) == ["claims.quick.csv", "s.quick.csv", "s.quick.json"]
+    # a full run that did not ask for a recompute: the result goes to scratch, with a note
+    e = C.cached("s", {"n": 1}, frame)
+    assert not e.hit and "data/ is rewritten only by" in capsys.readouterr().err
+    claims.record([row], chapter="03")
+    assert _files(fake_repo["data"]) == []
+    assert _files(fake_repo["scratch"]) == ["claims.csv", "s.csv", "s.json"]
+    assert C.cached("s", {"n": 1}, frame).hit  # reused from scratch
+    # an explicit full recompute writes data/, and the ledger follows it
+    C.cached("s", {"n": 1}, frame, recompute=True)
+    claims.record([row], chapter="03")
+    assert _files(fake_repo["data"]) == ["claims.csv", "s.csv", "s.json"]
+
+
+def test_relative_frontal_data_is_pinned(monkeypatch, tmp_path):
+    import os
+
+    from frontal import cache as C
+    from frontal import reproduce
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("FRONTAL_DATA", "rel/data")
+    assert C.data_dir() == tmp_path / "rel" / "data"
+    monkeypatch.setattr(reproduce, "check", lambda: 0)
+    assert reproduce.main(["--check"]) == 0
+    assert os.environ["FRONTAL_DATA"] == str(tmp_path / "rel" / "data")
+
+
+def test_run_chapter_refuses_stray_parameters():
+    from frontal.reproduce import ROOT, run_chapter
+
+    with pytest.raises(ValueError, match="no parameter"):
+        run_chapter(ROOT / "book" / "04_stiffness.ipynb", ROOT / "_build" / "x",
+                    extra={"recompte": True})
+    with pytest.raises(ValueError, match="recompute"):
+        run_chapter(ROOT / "book" / "04_stiffness.ipynb", ROOT / "_build" / "x",
+                    recompute="false")
