@@ -294,3 +294,29 @@ def test_cli_exit_0_or_2_with_one_line(cmd, opts, base):
     assert "Traceback" not in err
     if code == 2:
         assert len(err.strip().splitlines()) <= 3 and "error" in err  # usage + one line
+
+
+def _log_uniform(lo, hi):
+    return hs.floats(math.log10(lo), math.log10(hi)).map(lambda e: 10.0 ** e)
+
+
+@given(mass=_log_uniform(1e-5, 1e6), omega_n=_log_uniform(0.1, 1e4),
+       leg_length=_log_uniform(1e-3, 1e3), hip_ratio=_log_uniform(1e-3, 3.0),
+       torso=hs.floats(0, 2), model=CHEAP_MODELS, omega_ratio=_log_uniform(0.1, 10.0))
+def test_orbits_over_the_parameter_space(mass, omega_n, leg_length, hip_ratio, torso, model,
+                                         omega_ratio):
+    """Extreme but allowed bodies: a result that passes the checks, or a ValueError."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # wide hips warn
+        kind, p = outcome(ModelParams, mass=mass, stiffness=mass * omega_n ** 2,
+                          leg_length=leg_length, hip_width=hip_ratio * leg_length,
+                          torso_offset=torso * leg_length)
+    if kind != "ok":
+        return
+    check_params(p)
+    omega = omega_ratio * (p.natural_frequency + p.pendulum_frequency)
+    kind, r = outcome(periodic_orbit, p, model, omega, describe_orbit=False)
+    if kind == "ok":
+        check_orbit(r, model, omega)
