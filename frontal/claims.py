@@ -2,8 +2,11 @@
 
 A chapter that tests a claim calls :func:`record` with one row per claim id
 (the paper's value, ours, the difference, a verdict and the criterion used);
-rows go to ``data/claims.csv`` (``data/claims.quick.csv`` for quick runs, so
-CI never overwrites the full results). :func:`ledger` joins them with the
+rows go to ``data/claims.csv`` during a full recompute, to ``claims.quick.csv``
+in the quick-run directory for quick runs (so CI never overwrites the full
+results), and to the scratch directory otherwise (see :mod:`frontal.cache`).
+The read-merge-write runs under a file lock, so chapters recording at once
+lose no row. :func:`ledger` joins them with the
 list of claims (``shared/CLAIMS.md``); a claim without a row is "not yet
 computed". Nothing in the ledger is typed by hand.
 
@@ -21,7 +24,7 @@ import numpy as np
 import pandas as pd
 
 from .cache import (QUICK_DIR, SCRATCH_DIR, _atomic_write_bytes, data_dir, file_lock,
-                    is_committed, recompute_requested)
+                    is_committed, note, recompute_requested)
 
 CLAIMS = [
     ("C1", "mass", "ω_s,min falls as mass rises (50–100 kg), nonlinearly, in both simple models", "trend"),
@@ -84,23 +87,39 @@ def record(rows, chapter: str, quick: bool = False, directory=None) -> pd.DataFr
     if badv:
         raise ValueError(f"verdict must be one of {VERDICTS}, got {sorted(badv)}")
     path = _write_path(quick, directory)
+    if path.parent == SCRATCH_DIR:  # a normal run: data/ is not written
+        committed = _read(_path(False, directory))
+        merged = _merge(committed, new)[0]
+        if set(COLUMNS) <= set(committed.columns) and \
+                merged[COLUMNS].equals(committed[COLUMNS].reset_index(drop=True)):
+            return merged  # data/claims.csv already says this
+        note(f"claims of {chapter} differ from data/claims.csv; recorded into {SCRATCH_DIR} "
+             "(data/ is rewritten only by 'python -m frontal reproduce --recompute')")
     # read, merge and write under one lock: two chapters recording at once lose no row
     with file_lock(path.parent, path.name):
         old = _read(path)
-        old = old[~old["id"].isin(new["id"])]
-        out = pd.concat([old, new[COLUMNS].astype(str)], ignore_index=True)
-        out["_o"] = out["id"].map({c: i for i, c in enumerate(CLAIM_IDS)})
-        out = out.sort_values("_o").drop(columns="_o")
-        buf = io.StringIO()
-        out.to_csv(buf, index=False)
-        payload = buf.getvalue().encode()
-        try:
-            unchanged = path.read_bytes() == payload
-        except OSError:
-            unchanged = False
-        if not unchanged:
+        out, payload = _merge(old, new)
+        if _bytes_of(path) != payload:
             _atomic_write_bytes(path, payload)
     return out
+
+
+def _merge(old: pd.DataFrame, new: pd.DataFrame):
+    """``(table, csv bytes)``: ``old`` with the rows of ``new`` inserted or replaced."""
+    old = old[~old["id"].isin(new["id"])]
+    out = pd.concat([old, new[COLUMNS].astype(str)], ignore_index=True)
+    out["_o"] = out["id"].map({c: i for i, c in enumerate(CLAIM_IDS)})
+    out = out.sort_values("_o").drop(columns="_o").reset_index(drop=True)
+    buf = io.StringIO()
+    out.to_csv(buf, index=False)
+    return out, buf.getvalue().encode()
+
+
+def _bytes_of(path):
+    try:
+        return path.read_bytes()
+    except OSError:
+        return None
 
 
 def _read(path) -> pd.DataFrame:

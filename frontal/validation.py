@@ -208,15 +208,16 @@ def gains(model: str, control, known: tuple, extra_flags: tuple = ()) -> dict:
     if not isinstance(control, Mapping):
         raise ValueError(f"control for model {model!r} must be None or a dict with keys "
                          f"{', '.join(known + extra_flags)}, got {control!r}")
+    unknown = [k for k in control if k not in known and k not in extra_flags]
+    if unknown:
+        raise ValueError(f"unknown control key(s) {', '.join(map(repr, unknown))} for model "
+                         f"{model!r}; known keys: {', '.join(known + extra_flags)}")
     out = {}
     for k, v in control.items():
         if k in extra_flags:
             out[k] = flag(f"control[{k!r}]", v)
-        elif k in known:
-            out[k] = number(f"control[{k!r}] ({model})", v, 0, None)
         else:
-            raise ValueError(f"unknown control key {k!r} for model {model!r}; known keys: "
-                             f"{', '.join(known + extra_flags)}")
+            out[k] = number(f"control[{k!r}] ({model})", v, 0, None)
     return out
 
 
