@@ -102,12 +102,14 @@ def _min_summary(p, model, r):
                      f"bracket [{r.bracket[0]:.3f}, {r.bracket[1]:.3f}]")
         lines.append(f"omega_n + omega_p      {pred:.3f} rad/s (paper eq. 5), difference "
                      f"{r.omega - pred:+.3f} rad/s ({100 * (r.omega - pred) / pred:+.1f} %)")
-        how = (f"multiplier crossed ({r.crossing})" if r.crossing not in ("lost", "none")
-               else ("cycle lost: " + r.reason if r.crossing == "lost" else r.reason))
+        how = (f"multiplier crossed ({r.crossing})" if r.crossing in ("flip", "fold", "torus")
+               else r.reason)
         lines.append(f"below the edge         {how}")
         up = ("none below the scan top %.1f rad/s" % r.omega_max if not math.isfinite(r.upper_edge)
               else f"{r.upper_edge:.3f} rad/s")
         lines.append(f"upper edge of band     {up}")
+        if r.n_bands > 1:
+            lines.append(f"stable bands           {r.bands_text()}")
     else:
         lines.append(f"no stable cycle found: {r.reason}")
         lines.append(f"omega_n + omega_p      {pred:.3f} rad/s (paper eq. 5)")

@@ -14,8 +14,8 @@ from .params import GRAVITY, ModelParams, check_omega
 
 (P_M, P_K, P_B, P_L0, P_RHO, P_D, P_I, P_G, P_DELTA, P_S, P_T, P_PROFILE,
  P_KP_ST, P_KD_ST, P_KP_SW, P_KD_SW, P_MLEG, P_LM, P_FALL, P_KP_ANK, P_KD_ANK,
- P_VARIANT) = range(22)
-N_P = 22
+ P_VARIANT, P_SWING_DS) = range(23)
+N_P = 23
 
 FALL_ANGLE = math.radians(60.0)
 """Tilt beyond which a cycle counts as a fall (MODEL_NOTES)."""
@@ -27,7 +27,8 @@ def pack(params: ModelParams, omega: float, gains=None, variant: int = 0) -> np.
     ``gains`` is a mapping with any of ``kp_stance``, ``kd_stance`` (stance hip
     or the single stance joint), ``kp_ankle``, ``kd_ankle`` (extended model's
     stance ankle), ``kp_swing``, ``kd_swing`` (N m/rad, N m s/rad); missing
-    gains are zero. ``variant`` selects a member of a model family (for
+    gains are zero; ``swing_pd_ds`` = 1 keeps the extended model's swing-hip PD
+    on in double support (0: the leading leg is passive). ``variant`` selects a member of a model family (for
     example fixed hip / fixed ankle in :mod:`frontal.models.rigid`).
     """
     omega = check_omega(omega)
@@ -50,7 +51,8 @@ def pack(params: ModelParams, omega: float, gains=None, variant: int = 0) -> np.
     p[P_VARIANT] = variant
     if gains:
         slots = {"kp_stance": P_KP_ST, "kd_stance": P_KD_ST, "kp_swing": P_KP_SW,
-                 "kd_swing": P_KD_SW, "kp_ankle": P_KP_ANK, "kd_ankle": P_KD_ANK}
+                 "kd_swing": P_KD_SW, "kp_ankle": P_KP_ANK, "kd_ankle": P_KD_ANK,
+                 "swing_pd_ds": P_SWING_DS}
         for name, value in gains.items():
             if name not in slots:
                 raise ValueError(f"unknown gain {name!r}; known: {sorted(slots)}")

@@ -90,11 +90,11 @@ class MapContext:
     def psi0(self) -> float:
         return section_psi0(self.params)
 
-    def flow(self, x, t1=None, record=False, max_touchdowns=1):
+    def flow(self, x, t1=None, record=False, max_touchdowns=1, max_steps=MAX_STEPS):
         m = self.model
         t1 = 0.5 * self.period if t1 is None else t1
         args = (np.asarray(x, dtype=float), 0, self.psi0, self.p, 0.0, t1, self.rtol,
-                self.atol, max_touchdowns, record, MAX_STEPS)
+                self.atol, max_touchdowns, record, max_steps)
         if m.integrate is not None:
             out = m.integrate(*args)
         else:
@@ -144,6 +144,15 @@ class OrbitResult:
         Single-support and double-support time per step (s).
     step_width : float
         Distance between the feet (m).
+    margins : Margins
+        Event margins along the cycle (:mod:`frontal.margins`), name -> Margin;
+        empty when there is no walking cycle or they were not asked for.
+    near_event : int
+        When the solve failed: the status most of its rejected trial points
+        and probes had (e.g. flight), 0 when none was an event. Tells
+        "an event is near" from "no orbit found".
+    history : list of float
+        Residuals of the accepted Newton iterates.
     """
 
     model: str
@@ -161,6 +170,9 @@ class OrbitResult:
     durations: dict = field(default_factory=dict)
     step_width: float = float("nan")
     control: dict | None = None
+    margins: dict = field(default_factory=dict)
+    near_event: int = 0
+    history: list = field(default_factory=list)
 
     @property
     def reason(self) -> str:
@@ -197,6 +209,7 @@ class OrbitResult:
              "iterations": self.iterations, "nmaps": self.nmaps}
         d.update({f"x_{n}": float(v) for n, v in zip(self.state_names, self.state)})
         d.update({f"t_{k}": v for k, v in self.durations.items()})
+        d.update({f"margin_{k}": m.value for k, m in self.margins.items()})
         return d
 
     def simulate(self, strides=3, **kw):
@@ -225,7 +238,28 @@ FD_STEP = 5e-4
 """Relative finite-difference step. Central differences at this step have a
 truncation error below 1e-6 in the multipliers here, while steps of 1e-6 are
 dominated by the adaptive integrator's noise (about rtol / step); see
-tests/test_core.py::test_multipliers_converge_as_tolerance_tightens."""
+tests/test_core.py::test_multipliers_converge_as_tolerance_tightens. Near an
+event boundary a probe this long can cross the event (then it measures the
+event, not the derivative): :func:`jacobian_fd` shortens such probes."""
+
+FD_MIN_STEP = 1e-7
+"""Shortest relative probe :func:`jacobian_fd` tries before it gives up."""
+
+NOISE_FACTOR = 1.0
+"""The map's noise at the integrator tolerance, in units of rtol x |x| + atol
+(measured: about 0.4-2 x rtol at the benchmark cycles). Newton stops once the
+residual is below it, or when no step decreases a residual already within
+:data:`STAGNATION` x noise (a smaller residual is not resolvable by the
+integrator; demanding it made the line search fail near events)."""
+
+STAGNATION = 100.0
+
+
+def map_noise(P, x) -> float:
+    """Residual level below which |P(x) - x| is integrator noise (see :data:`NOISE_FACTOR`)."""
+    rtol = float(getattr(P, "rtol", DEFAULT_RTOL))
+    atol = float(getattr(P, "atol", DEFAULT_ATOL))
+    return NOISE_FACTOR * (rtol * max(1.0, float(np.max(np.abs(x)))) + atol)
 
 
 def jacobian_variational(ctx: "MapContext", x):
@@ -252,83 +286,201 @@ def _fd_steps(x):
     return FD_STEP * np.maximum(1.0, np.abs(x))
 
 
-def jacobian_fd(P, x, central=True, fx=None):
-    """Finite-difference Jacobian of the map ``P`` at ``x``; ``None`` if a probe fails."""
+class ProbeFailure(float):
+    """Marker for a Jacobian that could not be formed: carries the probes' status."""
+
+
+def jacobian_fd(P, x, central=True, fx=None, report=False):
+    """Finite-difference Jacobian of the map ``P`` at ``x``.
+
+    A probe whose half stride is not a walking step (it crossed an event:
+    the event is near) is shortened by factors of 10 down to
+    :data:`FD_MIN_STEP`, and a central difference falls back to a one-sided
+    one on the side that stays inside the event margin. Returns ``J``, or
+    ``None`` when some column cannot be formed; with ``report=True``
+    returns ``(J or None, status)``, ``status`` being the failing probes'
+    status (0 when ``J`` was formed).
+    """
+    x = np.asarray(x, dtype=float)
     n = x.size
     J = np.empty((n, n))
     hs = _fd_steps(x)
-    if not central and fx is None:
+    bad = 0
+    if fx is None:
         fx, s = P(x)
         if s:
-            return None
+            return (None, s) if report else None
     for i in range(n):
-        e = np.zeros(n)
-        e[i] = hs[i]
-        fp, s1 = P(x + e)
-        if s1:
-            return None
-        if central:
-            fm, s2 = P(x - e)
-            if s2:
-                return None
-            J[:, i] = (fp - fm) / (2 * hs[i])
-        else:
-            J[:, i] = (fp - fx) / hs[i]
-    return J
+        h = hs[i]
+        col = None
+        while h >= FD_MIN_STEP * max(1.0, abs(x[i])) * 0.999:
+            e = np.zeros(n)
+            e[i] = h
+            fp, s1 = P(x + e)
+            if central:
+                fm, s2 = P(x - e)
+                if s1 == 0 and s2 == 0:
+                    col = (fp - fm) / (2 * h)
+                    break
+                if s1 == 0 and h <= hs[i] * 1e-2:
+                    col = (fp - fx) / h  # one-sided, on the side inside the margin
+                    break
+                if s2 == 0 and h <= hs[i] * 1e-2:
+                    col = (fx - fm) / h
+                    break
+                bad = s1 or s2
+            else:
+                if s1 == 0:
+                    col = (fp - fx) / h
+                    break
+                fm, s2 = P(x - e)
+                if s2 == 0:
+                    col = (fx - fm) / h
+                    break
+                bad = s1
+            h *= 0.1
+        if col is None:
+            return (None, int(bad) or st.NO_CONVERGENCE) if report else None
+        J[:, i] = col
+    return (J, 0) if report else J
 
 
-def newton(P, x0, tol=1e-10, max_iter=30, J0=None):
+class NewtonOutcome(tuple):
+    """``(x, residual, status, iterations, J)`` plus a report of the solve.
+
+    Attributes
+    ----------
+    history : list of float
+        Residual max |P(x) - x| after each accepted iterate.
+    trial_statuses : dict
+        Status code -> count of rejected trial points and probes that were not
+        walking steps (an event near the iterates), e.g. ``{1: 3}`` (flight).
+    tol : float
+        The stopping level actually used (the larger of ``tol`` and the map noise).
+    """
+
+    def __new__(cls, x, res, status, it, J, history=(), trials=None, tol=math.nan):
+        obj = super().__new__(cls, (x, res, status, it, J))
+        obj.history = list(history)
+        obj.trial_statuses = dict(trials or {})
+        obj.tol = tol
+        return obj
+
+    @property
+    def near_event(self) -> int:
+        """Most frequent event status among rejected trials (0 if none)."""
+        ev = {k: v for k, v in self.trial_statuses.items() if k not in (0, st.NO_CONVERGENCE)}
+        return max(ev, key=ev.get) if ev else 0
+
+
+def _default_jac(P):
+    """Variational Jacobian where the map offers one, else margin-aware finite differences."""
+    if isinstance(P, MapContext) and P.model.integrate_variational is not None:
+        def jac(x, fx):
+            J = jacobian_variational(P, x)
+            if J is None:
+                return jacobian_fd(P, x, central=False, fx=fx, report=True)
+            return J, 0
+        return jac
+    return lambda x, fx: jacobian_fd(P, x, central=False, fx=fx, report=True)
+
+
+def newton(P, x0, tol=None, max_iter=40, J0=None, jac=None):
     """Damped Newton (chord) shooting for P(x) = x.
 
-    Returns ``(x, residual, status, iterations, J)``; ``J`` is the last
-    Jacobian of P used (reused as the chord matrix while convergence is fast).
+    Parameters
+    ----------
+    P : callable
+        ``P(x) -> (P(x), status)``.
+    x0 : array_like
+    tol : float, optional
+        Residual to reach; never below the map's noise (:func:`map_noise`),
+        which is also the default.
+    max_iter : int
+    J0 : ndarray, optional
+        A Jacobian of P to start with (reused as the chord matrix while
+        convergence is fast, e.g. from the neighbouring frequency).
+    jac : callable, optional
+        ``jac(x, P(x)) -> (J or None, status)``; default: the variational
+        Jacobian (with saltation matrices) for engine maps, finite
+        differences with margin-aware probes otherwise.
+
+    Returns
+    -------
+    NewtonOutcome
+        Unpacks to ``(x, residual, status, iterations, J)``; ``J`` is the last
+        Jacobian of P used. Stops on the residual, or on stagnation (a full
+        Newton step shorter than the noise level).
     """
+    jac = jac or _default_jac(P)
     x = np.array(x0, dtype=float)
+    trials: dict = {}
     fx, s = P(x)
     if s:
-        return x, math.inf, s, 0, None
+        trials[int(s)] = 1
+        return NewtonOutcome(x, math.inf, s, 0, None, [], trials)
+    noise = map_noise(P, x)
+    tol = noise if tol is None else max(float(tol), noise)
     r = fx - x
     res = float(np.max(np.abs(r)))
+    hist = [res]
     J = J0
     fresh = False
     it = 0
+    stagnated = False
     while res > tol and it < max_iter:
         it += 1
         if J is None:
-            J = jacobian_fd(P, x, central=False, fx=fx)
+            J, js = jac(x, fx)
             fresh = True
             if J is None:
-                return x, res, st.NO_CONVERGENCE, it, None
+                trials[int(js)] = trials.get(int(js), 0) + 1
+                return NewtonOutcome(x, res, st.NO_CONVERGENCE, it, None, hist, trials, tol)
         A = J - np.eye(x.size)
         try:
             dx = -np.linalg.solve(A, r)
         except np.linalg.LinAlgError:
-            return x, res, st.NO_CONVERGENCE, it, J
+            if fresh:
+                return NewtonOutcome(x, res, st.NO_CONVERGENCE, it, J, hist, trials, tol)
+            J = None
+            continue
+        if not np.all(np.isfinite(dx)):
+            return NewtonOutcome(x, res, st.NO_CONVERGENCE, it, J, hist, trials, tol)
         lam = 1.0
         accepted = False
-        for _ in range(12):
+        floor = res <= STAGNATION * noise
+        for k in range(14):
             xt = x + lam * dx
             ft, s = P(xt)
             if s == 0:
                 rt = ft - xt
                 rest = float(np.max(np.abs(rt)))
-                if rest < res:
+                # sufficient decrease, or any point at the noise floor
+                if rest < (1.0 - 1e-4 * lam) * res or rest <= tol:
                     accepted = True
                     break
+                if floor and k >= 3:
+                    break  # near the noise floor damping does not help: stagnation
+            else:
+                trials[int(s)] = trials.get(int(s), 0) + 1
             lam *= 0.5
         if not accepted:
+            if fresh and res <= STAGNATION * noise:
+                stagnated = True  # at the noise floor: no resolvable decrease left
+                break
             if fresh:
-                return x, res, st.NO_CONVERGENCE, it, J
+                return NewtonOutcome(x, res, st.NO_CONVERGENCE, it, J, hist, trials, tol)
             J = None  # stale chord matrix: recompute and retry
             continue
         slow = rest > 0.2 * res
         x, fx, r, res = xt, ft, rt, rest
+        hist.append(res)
         if slow and not fresh:
             J = None
         else:
             fresh = False
-    status = st.OK if res <= tol else st.NO_CONVERGENCE
-    return x, res, status, it, J
+    status = st.OK if (res <= tol or stagnated) else st.NO_CONVERGENCE
+    return NewtonOutcome(x, res, status, it, J, hist, trials, tol)
 
 
 def nelder_mead(P, x0, tol=1e-10, max_iter=20000):
@@ -382,8 +534,8 @@ def describe(ctx: MapContext, x):
 
 def periodic_orbit(params: ModelParams, model="fixed_hip", omega: float = 20.0, guess=None,
                    method="newton", control=None, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL,
-                   tol=1e-10, multipliers=True, jacobian="auto", describe_orbit=True,
-                   _jacobian=None) -> OrbitResult:
+                   tol=None, multipliers=True, jacobian="auto", describe_orbit=True,
+                   margins=True, _jacobian=None) -> OrbitResult:
     """The symmetric period-one walking cycle at stride frequency ``omega``.
 
     Parameters
@@ -403,12 +555,16 @@ def periodic_orbit(params: ModelParams, model="fixed_hip", omega: float = 20.0, 
         unless ``"kd"`` is given).
     rtol, atol : float
         Integrator tolerances.
-    tol : float
-        Residual max |P(x) - x| to reach.
+    tol : float, optional
+        Residual max |P(x) - x| to reach; by default (and at least) the map's
+        noise level at the integrator tolerance (:func:`map_noise`).
     jacobian : {"auto", "variational", "fd"}
-        How DP (and so the multipliers) is computed: variational equations
-        with saltation matrices, or central finite differences of the map.
-        ``"auto"`` takes the variational route where the model has one.
+        How DP is computed, for Newton and for the multipliers: variational
+        equations with saltation matrices, or finite differences of the map
+        (probes shortened near events). ``"auto"`` takes the variational
+        route where the model has one.
+    margins : bool
+        Compute the event margins along the cycle (one recorded flow).
     describe_orbit : bool
         Fill ``durations`` and ``step_width`` (two more flows; searches skip it).
 
@@ -419,12 +575,12 @@ def periodic_orbit(params: ModelParams, model="fixed_hip", omega: float = 20.0, 
     ctx = MapContext.build(params, model, omega, control, rtol, atol)
     return shoot(ctx, params, guess=guess, method=method, control=control, tol=tol,
                  multipliers=multipliers, jacobian=jacobian, describe_orbit=describe_orbit,
-                 _jacobian=_jacobian)
+                 margins=margins, _jacobian=_jacobian)
 
 
-def shoot(P, params: ModelParams, guess=None, method="newton", control=None, tol=1e-10,
+def shoot(P, params: ModelParams, guess=None, method="newton", control=None, tol=None,
           multipliers=True, jacobian="auto", describe_orbit=True, label=None,
-          _jacobian=None) -> OrbitResult:
+          margins=True, _jacobian=None) -> OrbitResult:
     """Fixed point of the Poincare map ``P`` and its multipliers.
 
     ``P`` is a :class:`MapContext` or any object with the same interface
@@ -444,14 +600,21 @@ def shoot(P, params: ModelParams, guess=None, method="newton", control=None, tol
         x0 = np.asarray(guess, dtype=float)
         if x0.shape != (m.section_dim,):
             raise ValueError(f"guess must have shape ({m.section_dim},), got {x0.shape}")
+    variational_ok = isinstance(P, MapContext) and m.integrate_variational is not None
+    near, hist = 0, []
     if method == "newton":
-        x, res, status, it, J = newton(P, x0, tol=tol, J0=_jacobian)
+        jac = None
+        if jacobian == "fd" or not variational_ok:
+            jac = lambda x, fx: jacobian_fd(P, x, central=False, fx=fx, report=True)  # noqa: E731
+        out = newton(P, x0, tol=tol, J0=_jacobian, jac=jac)
+        x, res, status, it, J = out
+        near, hist = out.near_event, out.history
     else:
-        x, res, status, it = nelder_mead(P, x0, tol=tol)
+        x, res, status, it = nelder_mead(P, x0, tol=1e-10 if tol is None else tol)
     result = OrbitResult(model=m.name, omega=P.omega, params=params, state=x,
                          state_names=m.state_names, residual=res, multipliers=np.array([]),
-                         status=status, iterations=it, method=label or method, control=control)
-    variational_ok = isinstance(P, MapContext) and m.integrate_variational is not None
+                         status=status, iterations=it, method=label or method, control=control,
+                         near_event=near, history=hist)
     if status == st.OK and multipliers:
         J = None
         if jacobian in ("auto", "variational"):
@@ -460,7 +623,9 @@ def shoot(P, params: ModelParams, guess=None, method="newton", control=None, tol
             if variational_ok:
                 J = jacobian_variational(P, x)
         if J is None and jacobian != "variational":
-            J = jacobian_fd(P, x, central=True)
+            J, js = jacobian_fd(P, x, central=True, report=True)
+            if J is None:
+                result.near_event = js
         if J is None:
             result.status = st.NO_CONVERGENCE
         else:
@@ -469,5 +634,9 @@ def shoot(P, params: ModelParams, guess=None, method="newton", control=None, tol
             result.jacobian = J
     if result.status == st.OK and describe_orbit:
         result.durations, result.step_width = P.describe(x)
+    if result.status == st.OK and margins and isinstance(P, MapContext):
+        from .margins import compute
+
+        result.margins = compute(P, x)
     result.nmaps = P.nmaps
     return result

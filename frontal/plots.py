@@ -89,12 +89,17 @@ def neutral_length_figure(params, period=0.3, strides=2):
     return fig
 
 
+NON_MULTIPLIER_EDGES = ("grazing", "fall", "solver_failure")
+"""``crossing`` values of edges where the branch ends rather than a multiplier crossing."""
+
+
 def sweep_plot(ax, df, x, xlabel, by="curve", y="omega_min", xscale=1.0, prediction=False,
                ylabel=OMEGA_LABEL, marker="o"):
     """omega_s,min (or ``y``) against column ``x``, one line per value of ``by``.
 
-    Open markers: the stable band ends because the cycle stops existing as a
-    walking cycle (``crossing == "lost"``), not by a multiplier leaving the unit circle.
+    Open markers: the stable band ends because the branch of cycles ends (an
+    event margin reaches zero, a fall or a fold), not by a multiplier leaving
+    the unit circle.
     """
     any_lost = False
     bases = []
@@ -108,7 +113,7 @@ def sweep_plot(ax, df, x, xlabel, by="curve", y="omega_min", xscale=1.0, predict
         ax.plot(g[x] * xscale, g[y], marker + ("--" if variant else "-"), ms=4, color=f"C{i}",
                 label=str(label))
         if "crossing" in g:
-            lost = g[g.crossing == "lost"]
+            lost = g[g.crossing.isin(NON_MULTIPLIER_EDGES)]
             ax.plot(lost[x] * xscale, lost[y], marker, ms=6, mfc="white", color=f"C{i}")
             any_lost = any_lost or len(lost) > 0
         if prediction and not variant:
@@ -117,7 +122,7 @@ def sweep_plot(ax, df, x, xlabel, by="curve", y="omega_min", xscale=1.0, predict
         ax.plot([], [], "k:", lw=1, label=r"paper eq. 5: $\omega_n+\omega_p$")
     if any_lost:
         ax.plot([], [], marker, mfc="white", color="k", ms=6,
-                label="edge where the cycle is lost (no multiplier crossing)")
+                label="edge where the branch ends (no multiplier crossing)")
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3)

@@ -92,6 +92,8 @@ def branches(params: ModelParams = BENCHMARK, models=MODELS) -> pd.DataFrame:
         b["omega_min"] = r.omega
         b["upper_edge"] = r.upper_edge
         b["crossing"] = r.crossing
+        b["edge_kind"] = r.edge.kind if r.edge else ""
+        b["edge_event"] = (r.edge.event or "") if r.edge else ""
         out.append(b)
     return pd.concat(out, ignore_index=True)
 
@@ -294,8 +296,28 @@ VARIANTS = {
     "torso offset 0": {"torso_offset": 0.0},
     "torso offset 0.1 m": {"torso_offset": 0.1},
     "torso offset 0.3 m": {"torso_offset": 0.3},
+    "extended: swing PD off in double support (baseline)": {"_models": ("extended",)},
+    "extended: swing PD on in double support": {
+        "_models": ("extended",), "_control": {"swing_pd_double_support": True}},
 }
-"""One change at a time from the baseline conventions (MODEL_NOTES)."""
+"""One change at a time from the baseline conventions. A variant is a dict of
+:class:`ModelParams` changes; the keys ``_models`` (models to run instead of
+both simple ones) and ``_control`` (the ``control`` option of the search) are
+not parameters."""
+
+
+REF_FACTOR = 1.3
+"""Conventions table: the largest |mu| is compared at the branch's orbit nearest
+omega = 1.3 (omega_n + omega_p)."""
+
+
+def _multiplier_near(r, omega) -> tuple:
+    """(omega, largest |mu|) of the branch's accepted orbit nearest ``omega`` (rad/s)."""
+    b = r.branch[r.branch.accepted] if len(r.branch) else r.branch
+    if not len(b):
+        return math.nan, math.nan
+    i = (b.omega - omega).abs().idxmin()
+    return float(b.loc[i, "omega"]), float(b.loc[i, "max_multiplier"])
 
 
 def convention_sensitivity(base: ModelParams, variants=VARIANTS, omega_ns=(11.0, 16.0),
@@ -306,15 +328,24 @@ def convention_sensitivity(base: ModelParams, variants=VARIANTS, omega_ns=(11.0,
     """
     rows = []
     widths = widths or {}
-    for name, changes in variants.items():
+    for name, spec in variants.items():
+        changes = {k: v for k, v in spec.items() if not k.startswith("_")}
+        control = spec.get("_control")
         for wn in omega_ns:
             p0 = base.replace(**changes).with_natural_frequency(wn, keep="stiffness")
-            for m in models:
+            for m in spec.get("_models", models):
                 p = p0.replace(hip_width=widths.get(m, p0.hip_width))
                 try:
-                    r = min_stride_frequency(p, m)
+                    r = min_stride_frequency(p, m, control=control)
+                    d = r.to_dict()
                     res = {"omega_min": r.omega, "crossing": r.crossing,
-                           "upper_edge": r.upper_edge, "reason": r.reason}
+                           "upper_edge": r.upper_edge, "reason": r.reason,
+                           **{k: d[k] for k in ("edge_kind", "edge_event", "n_bands",
+                                                "omega_min_first_band", "bands")},
+                           }
+                    om_ref, mu_ref = _multiplier_near(
+                        r, REF_FACTOR * predict.min_stride_frequency(p))
+                    res.update(omega_ref=om_ref, max_multiplier_ref=mu_ref)
                 except Exception as exc:  # noqa: BLE001 - keep the point, say why
                     res = {"omega_min": math.nan, "crossing": "error", "upper_edge": math.nan,
                            "reason": f"error: {type(exc).__name__}: {exc}"}

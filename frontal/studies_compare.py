@@ -2,9 +2,10 @@
 "Comparison with the extended model" (C14, C15) and "Active stance control"
 (C16-C19). The comparisons themselves are :mod:`frontal.studies_extended`.
 
-Verdicts use ``omega_min`` as MODEL_NOTES defines it (lower edge of the first
-stable interval met on the way down); the lowest stable band is shown beside
-it in the chapters.
+Verdicts use ``omega_min``, the lower edge of the lowest stable band on the
+followed branch; :func:`first_band_frame` gives the same table under the
+earlier rule (first band met on the way down), so the chapters can say which
+verdicts depend on the rule.
 """
 from __future__ import annotations
 
@@ -60,7 +61,15 @@ def _gain_point(item) -> dict:
     model, f = item
     r = min_stride_frequency(BENCHMARK, model, control=gain_control(model, f))
     return {"model": model, "factor": f, "omega_min": r.omega, "crossing": r.crossing,
-            "reason": r.reason, "upper_edge": r.upper_edge, "found": r.found}
+            "reason": r.reason, "upper_edge": r.upper_edge, "found": r.found,
+            **_edge_cols(r)}
+
+
+def _edge_cols(r) -> dict:
+    d = r.to_dict()
+    return {k: d[k] for k in ("edge_kind", "edge_event", "edge_omega", "edge_value", "n_bands",
+                              "omega_min_first_band", "bands", "branch_end",
+                              "branch_end_event") if k in d}
 
 
 def gain_study(recompute=False, quick=False, models=("fixed_hip", "fixed_ankle", "extended"),
@@ -75,7 +84,8 @@ def gain_study(recompute=False, quick=False, models=("fixed_hip", "fixed_ankle",
         items = [(m, f) for m in models for f in factors]
         out = map_points(_gain_point, items, executor=executor, progress=False)
         return out[["model", "factor", "omega_min", "crossing", "reason", "upper_edge",
-                    "found"]]
+                    "found", "edge_kind", "edge_event", "n_bands", "omega_min_first_band",
+                    "bands", "branch_end", "branch_end_event"]]
 
     return cached("gain_sweep", {"factors": list(factors), "models": list(models)}, compute,
                   recompute=recompute, quick=quick)
@@ -93,6 +103,18 @@ def gain_control(model, factor):
 
 
 # ---------------------------------------------------------------- claims
+def first_band_frame(df):
+    """``df`` with ``omega_min`` (and ``crossing``, ``upper_edge``) taken from the first
+    stable band met on the way down instead of the lowest band."""
+    out = df.copy()
+    if "omega_min_first" in out:
+        out["omega_min"] = out["omega_min_first"]
+        for c in ("crossing", "upper_edge", "edge_kind", "edge_event"):
+            if f"{c}_first" in out:
+                out[c] = out[f"{c}_first"]
+    return out
+
+
 def _rel(df, model, ref):
     a = df[df.model == model].set_index("set").omega_min
     b = df[df.model == ref].set_index("set").omega_min
@@ -170,7 +192,7 @@ LEG_MASS_OFFSETS = (0.15, 0.3, 0.45, 0.6)
 def _offset_point(lm) -> dict:
     r = min_stride_frequency(BENCHMARK.replace(leg_mass_offset=lm), "extended")
     return {"leg_mass_offset": lm, "omega_min": r.omega, "crossing": r.crossing,
-            "reason": r.reason, "upper_edge": r.upper_edge}
+            "reason": r.reason, "upper_edge": r.upper_edge, **_edge_cols(r)}
 
 
 def leg_mass_offset_study(recompute=False, quick=False, executor=None):
@@ -181,7 +203,8 @@ def leg_mass_offset_study(recompute=False, quick=False, executor=None):
 
     def compute():
         out = map_points(_offset_point, list(offsets), executor=executor, progress=False)
-        return out[["leg_mass_offset", "omega_min", "crossing", "reason", "upper_edge"]]
+        return out[["leg_mass_offset", "omega_min", "crossing", "reason", "upper_edge",
+                    "edge_kind", "edge_event", "n_bands", "omega_min_first_band", "bands"]]
 
     return cached("leg_mass_offset", {"offsets": list(offsets)}, compute,
                   recompute=recompute, quick=quick)

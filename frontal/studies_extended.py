@@ -3,18 +3,18 @@
 
 :func:`compare_models` computes omega_s,min for each parameter set and model,
 passive or with the paper's active stance control, and returns one DataFrame
-row per (set, model). Two numbers are reported per row:
+row per (set, model). Both rules for omega_s,min come from one continuation
+of the cycle (:func:`frontal.search.min_stride_frequency`), which records
+every stable band on the followed branch:
 
-``omega_min``
-    MODEL_NOTES' definition: the lower edge of the *first* stable interval
-    met on the way down from omega_max (:func:`frontal.search.min_stride_frequency`).
 ``omega_min_lowest``
-    the lower edge of the lowest stable interval found by restarting the
-    downward scan below each unstable gap (:func:`stable_bands`). The
-    extended model's stable range can be split by a narrow gap where a
-    lightly damped complex pair of multipliers creeps just above 1 (the
-    benchmark: |mu| <= 1.009 for 24.4 < omega < 26.8 rad/s), so the two
-    definitions can differ a lot; the fixed models usually have one band.
+    the lower edge of the lowest stable band (the baseline definition);
+``omega_min``
+    the lower edge of the *first* band met on the way down from omega_max
+    (the earlier baseline). The extended model's stable range can be split by
+    a narrow gap where a lightly damped complex pair of multipliers creeps
+    just above 1, so the two rules can differ a lot; the fixed models usually
+    have one band.
 """
 from __future__ import annotations
 
@@ -48,34 +48,27 @@ ACTIVE_CONTROL = {"fixed_hip": {"kp": 150.0}, "fixed_ankle": {"kp": 300.0}, "ext
 damping ratio 0.1; see :func:`frontal.models.extended.default_gains`)."""
 
 
-def stable_bands(params, model, control=None, max_bands=4, max_gap=0.25, **kw):
-    """Stable frequency intervals, top down, by restarting the scan below each gap.
-
-    A further band counts only when the unstable gap above it is narrower
-    than ``max_gap`` x the lower edge of the band above (a restart with a
-    fresh initial state can land on an unrelated branch far below, e.g. a
-    stable fixed-hip cycle at 2.6-4.1 rad/s for the ``heavy_soft`` set).
+def stable_bands(params, model, control=None, **kw):
+    """Stable frequency intervals on the followed branch, top down.
 
     Returns
     -------
-    list of (MinFrequencyResult, upper)
-        Each band's search result (its lower edge is ``result.omega``) and its
-        upper edge (rad/s; the scan's start when the band reaches it).
+    (MinFrequencyResult, list of Band)
+        The search (``rule="lowest"``) and its bands; each
+        :class:`frontal.continuation.Band` has both edges and their kinds.
     """
-    out = []
-    top = kw.pop("omega_max", None)
-    while len(out) < max_bands:
-        r = min_stride_frequency(params, model, control=control, omega_max=top, **kw)
-        if not r.found:
-            break
-        upper = r.upper_edge if math.isfinite(r.upper_edge) else r.omega_max
-        if out and out[-1][0].omega - upper > max_gap * out[-1][0].omega:
-            break
-        out.append((r, upper))
-        if r.crossing in ("lost", "none"):
-            break  # branch ended (flight, no orbit) or stable to the bottom
-        top = r.bracket[0] - 0.05  # restart just below the unstable neighbour
-    return out
+    r = min_stride_frequency(params, model, control=control, **kw)
+    return r, r.bands
+
+
+def _crossing(edge):
+    from .search import CROSSING
+
+    return CROSSING[edge.kind]
+
+
+def _bands_text(bands):
+    return "; ".join(f"[{b.omega_low:.2f}, {b.omega_high:.2f}]" for b in bands)
 
 
 def compare_models(param_sets=None, active=False, models=MODELS, all_bands=True,
@@ -90,16 +83,19 @@ def compare_models(param_sets=None, active=False, models=MODELS, all_bands=True,
         Use :data:`ACTIVE_CONTROL` (paper's stance PDs) instead of passive.
     models : sequence of str
     all_bands : bool
-        Also find the lowest stable band (``omega_min_lowest``, see module doc).
+        Ignored (every search records all bands); kept for callers.
     hip_threshold : bool
         Add this implementation's fixed-hip minimum hip width (m) per set.
 
     Returns
     -------
     pandas.DataFrame
-        One row per (set, model): ``omega_min`` (rad/s, first band, MODEL_NOTES
-        rule), ``crossing``, ``reason``, ``upper_edge``, ``omega_min_lowest``,
-        ``bands`` (text), ``rel_to_fixed_hip`` (omega_min / fixed hip's - 1),
+        One row per (set, model): ``omega_min`` (rad/s, lower edge of the
+        lowest stable band), ``crossing``, ``edge_kind``, ``edge_event``,
+        ``reason``, ``upper_edge`` of that band, ``omega_min_lowest`` (the
+        same), ``omega_min_first`` and ``edge_kind_first`` (first band met from
+        above), ``n_bands``, ``bands`` and ``band_edges`` (text),
+        ``rel_to_fixed_hip`` (omega_min / fixed hip's - 1),
         ``rel_lowest_to_fixed_hip``, ``omega_pred`` = omega_n + omega_p (paper
         eq. 5), ``seconds`` (wall time of the row).
     """
@@ -117,23 +113,30 @@ def compare_models(param_sets=None, active=False, models=MODELS, all_bands=True,
         for model in models:
             control = ACTIVE_CONTROL[model] if active else None
             t0 = time.time()
-            if all_bands:
-                bands = stable_bands(params, model, control=control)
-            else:
-                r = min_stride_frequency(params, model, control=control)
-                bands = [(r, r.upper_edge)] if r.found else []
+            r, bands = stable_bands(params, model, control=control)
             if bands:
-                first = bands[0][0]
-                lowest = bands[-1][0]
-                row = {"omega_min": first.omega, "crossing": first.crossing,
-                       "reason": first.reason, "upper_edge": first.upper_edge,
-                       "omega_min_lowest": lowest.omega, "crossing_lowest": lowest.crossing,
-                       "n_bands": len(bands),
-                       "bands": "; ".join(f"[{b.omega:.2f}, {u:.2f}]" for b, u in bands)}
+                first, lowest = bands[0], bands[-1]
+                top = (lambda b: math.nan if b.upper.kind == "scan_limit" else b.upper.omega)
+                row = {"omega_min": lowest.omega_low, "crossing": _crossing(lowest.lower),
+                       "reason": lowest.lower.label, "upper_edge": top(lowest),
+                       "edge_kind": lowest.lower.kind, "edge_event": lowest.lower.event or "",
+                       "omega_min_lowest": lowest.omega_low,
+                       "crossing_lowest": _crossing(lowest.lower),
+                       "omega_min_first": first.omega_low,
+                       "crossing_first": _crossing(first.lower),
+                       "edge_kind_first": first.lower.kind,
+                       "edge_event_first": first.lower.event or "",
+                       "upper_edge_first": top(first),
+                       "n_bands": len(bands), "bands": _bands_text(bands),
+                       "band_edges": r.bands_text()}
             else:
                 row = {"omega_min": math.nan, "crossing": "none", "reason": "no stable cycle",
-                       "upper_edge": math.nan, "omega_min_lowest": math.nan,
-                       "crossing_lowest": "none", "n_bands": 0, "bands": ""}
+                       "upper_edge": math.nan, "edge_kind": "", "edge_event": "",
+                       "omega_min_lowest": math.nan, "crossing_lowest": "none",
+                       "omega_min_first": math.nan, "crossing_first": "none",
+                       "edge_kind_first": "", "edge_event_first": "",
+                       "upper_edge_first": math.nan, "n_bands": 0, "bands": "",
+                       "band_edges": ""}
             rows.append({"set": name, "model": model, "active": bool(active),
                          "mass": params.mass, "stiffness": params.stiffness,
                          "leg_length": params.leg_length, "hip_width": params.hip_width,
@@ -147,6 +150,7 @@ def compare_models(param_sets=None, active=False, models=MODELS, all_bands=True,
         df["rel_to_fixed_hip"] = df.omega_min / df.set.map(ref.omega_min) - 1
         df["rel_lowest_to_fixed_hip"] = (df.omega_min_lowest / df.set.map(ref.omega_min_lowest)
                                          - 1)
+        df["rel_first_to_fixed_hip"] = df.omega_min_first / df.set.map(ref.omega_min_first) - 1
     return df
 
 
@@ -165,14 +169,15 @@ def extended_sensitivity(params=BENCHMARK, offsets=(0.2, 0.3, 0.4),
              + [("kp_swing", v) for v in swing_gains if v != 400.0])
     for what, v in cases:
         if what == "leg_mass_offset":
-            b = stable_bands(params.replace(leg_mass_offset=v), "extended")
+            _, b = stable_bands(params.replace(leg_mass_offset=v), "extended")
         else:
-            b = stable_bands(params, "extended", control={"active": False, "kp_swing": v})
+            _, b = stable_bands(params, "extended", control={"active": False, "kp_swing": v})
         rows.append({"parameter": what, "value": v,
-                     "omega_min": b[0][0].omega if b else math.nan,
-                     "omega_min_lowest": b[-1][0].omega if b else math.nan,
-                     "crossing_lowest": b[-1][0].crossing if b else "none",
-                     "bands": "; ".join(f"[{r.omega:.2f}, {u:.2f}]" for r, u in b)})
+                     "omega_min": b[0].omega_low if b else math.nan,
+                     "omega_min_lowest": b[-1].omega_low if b else math.nan,
+                     "crossing_lowest": _crossing(b[-1].lower) if b else "none",
+                     "edge_kind_lowest": b[-1].lower.kind if b else "",
+                     "bands": _bands_text(b)})
     return pd.DataFrame(rows)
 
 

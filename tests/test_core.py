@@ -216,7 +216,7 @@ def test_min_stride_frequency_brackets_a_stability_change():
     assert above.stable
     below = periodic_orbit(BENCHMARK, "fixed_hip", lo, guess=r.orbit.state)
     assert not below.stable
-    assert r.crossing in ("flip", "fold", "complex", "lost")
+    assert r.crossing == r.edge.kind == "flip"
     assert set(r.branch.columns) >= {"omega", "max_multiplier", "stable", "status"}
     assert r.omega_hz == pytest.approx(r.omega / (2 * math.pi))
 

@@ -87,7 +87,8 @@ def test_newton_and_nelder_mead_find_the_same_orbit(orbit):
     nm = periodic_orbit(BENCHMARK, orbit.model, OMEGA, guess=guess, method="nelder-mead")
     nw = reference_orbit(BENCHMARK, orbit.model, OMEGA, guess=guess, method="newton")
     assert nm.exists and nw.exists
-    assert nw.residual < 1e-10
+    # Newton stops at the map's noise level (about 2e-10 at rtol 1e-10, frontal.orbits.map_noise)
+    assert nw.residual < 5e-10
     np.testing.assert_allclose(nm.state, nw.state, rtol=0, atol=1e-7)
     np.testing.assert_allclose(nm.state, orbit.state, rtol=0, atol=1e-8)
     # same multipliers (central differences on either map)

@@ -45,7 +45,10 @@ Joint torques
     stance hip (active control): keep the pelvis level,
     tau = -K_P beta - K_D beta_dot.
     In double support the trailing (stance) leg's ankle/hip PDs stay on and
-    the leading leg is passive (its swing PD ends at touchdown).
+    the leading leg is passive (its swing PD ends at touchdown), unless
+    ``control={"swing_pd_double_support": True}`` keeps the swing-hip PD on
+    the leading leg through double support (an equally plausible reading of
+    the paper; a row of the conventions study).
 
 Events: touchdown when the swing foot height reaches 0 moving down
 (plastic impact, impulses on both feet, the springs take none); liftoff
@@ -65,7 +68,8 @@ from numba import njit
 from .. import status as st
 from ..gait import neutral_length
 from ..layout import (P_B, P_D, P_FALL, P_G, P_I, P_K, P_KD_ANK, P_KD_ST, P_KD_SW, P_KP_ANK,
-                      P_KP_ST, P_KP_SW, P_L0, P_LM, P_M, P_MLEG, P_RHO, P_T, P_VARIANT)
+                      P_KP_ST, P_KP_SW, P_L0, P_LM, P_M, P_MLEG, P_RHO, P_SWING_DS, P_T,
+                      P_VARIANT)
 from ..params import GRAVITY
 from ._eom_extended import (ext_bias, ext_energy, ext_foot1_jacobian, ext_foot1_state,
                             ext_foot2_jacobian, ext_foot2_state, ext_mass_matrix,
@@ -214,7 +218,8 @@ def generalized_forces(phase, t, y, psi, p):
         Q[6] = -p[P_KP_SW] * t2 - p[P_KD_SW] * t2d
     else:
         Q[4] = -p[P_KP_ST] * beta - p[P_KD_ST] * betad
-        if phase == SS:
+        if phase == SS or p[P_SWING_DS] > 0.0:
+            # swing-hip PD: single support only, unless kept on in double support
             Q[6] = -p[P_KP_SW] * (t2 - beta) - p[P_KD_SW] * (t2d - betad)
     return Q
 
@@ -457,10 +462,13 @@ def default_gains(params, control=None):
         ``"active": False`` keeps the stance joints passive (to change only
         the swing gain). ``kd_ankle``, ``kd_hip``, ``kd_swing`` override the
         K_D, which otherwise follow from damping ratio ``zeta`` (default 0.1)
-        on :func:`upright_inertias`.
+        on :func:`upright_inertias`. ``"swing_pd_double_support": True``
+        keeps the swing-hip PD on through double support (default off); a
+        dict with only this key stays passive.
     """
     ctl = {} if control in (None, False) else ({} if control is True else dict(control))
-    active = bool(control) and ctl.pop("active", True)
+    ds_pd = bool(ctl.pop("swing_pd_double_support", False))
+    active = bool(control) and ctl.pop("active", control is True or bool(ctl))
     zeta = float(ctl.pop("zeta", 0.1))
     J = upright_inertias(params)
     kp = {"kp_ankle": 0.0, "kp_hip": 0.0, "kp_swing": SWING_KP}
@@ -479,7 +487,8 @@ def default_gains(params, control=None):
         raise ValueError(f"unknown extended-model control keys {sorted(ctl)}")
     return {"kp_ankle": kp["kp_ankle"], "kd_ankle": kd["kd_ankle"],
             "kp_stance": kp["kp_hip"], "kd_stance": kd["kd_hip"],
-            "kp_swing": kp["kp_swing"], "kd_swing": kd["kd_swing"]}
+            "kp_swing": kp["kp_swing"], "kd_swing": kd["kd_swing"],
+            "swing_pd_ds": 1.0 if ds_pd else 0.0}
 
 
 def from_fixed_hip(x5, params, omega, p):

@@ -1,0 +1,217 @@
+"""Named edges, event margins, bands and the continuation's robustness."""
+import math
+
+import numpy as np
+import pytest
+
+from frontal import BENCHMARK, periodic_orbit
+from frontal import status as st
+from frontal.continuation import EDGE_KINDS, ContinuationSettings, Edge, arclength
+from frontal.layout import P_T
+from frontal.models import get_model, rigid
+from frontal.orbits import MapContext, jacobian_fd, newton, settle
+from frontal.search import min_stride_frequency
+
+WIDE = BENCHMARK.replace(hip_width=0.54)
+"""Fixed-ankle set whose stable band ends in flight (a grazing edge)."""
+
+
+@pytest.fixture(scope="module")
+def ankle_edge():
+    return min_stride_frequency(WIDE, "fixed_ankle")
+
+
+@pytest.fixture(scope="module")
+def hip_edge():
+    return min_stride_frequency(BENCHMARK, "fixed_hip")
+
+
+# ---------------------------------------------------------------- named edges
+def test_fixed_ankle_band_ends_where_the_touchdown_stance_force_vanishes(ankle_edge):
+    r = ankle_edge
+    assert r.found and r.edge.kind == "grazing"
+    assert r.edge.event == "stance_force_touchdown"
+    assert r.crossing == "grazing" and "lost" not in r.crossing
+    # the last orbit is stable, with almost no stance force left at touchdown
+    assert r.orbit.stable
+    f = r.orbit.margins["stance_force_touchdown"].value
+    assert 0 < f < 0.05 * WIDE.mass * 9.81
+    lo, hi = r.edge.bracket
+    assert hi - lo <= 0.01 and lo <= r.edge.omega <= hi
+    d = r.to_dict()
+    assert d["edge_kind"] == "grazing" and d["edge_event"] == "stance_force_touchdown"
+    assert d["n_bands"] == len(r.bands) >= 1
+    assert "margin_stance_force_touchdown" in d
+
+
+def test_grazing_edge_agrees_with_bisection_of_the_map_status(ankle_edge):
+    """Independent route: plain iteration of the map at fixed omega from the last orbit.
+
+    Above the edge the iteration settles on the (stable) cycle; below it the
+    iterates hit flight. Bisecting that outcome in omega finds the same edge.
+    """
+    r = ankle_edge
+    x0 = r.orbit.state
+
+    def exists(om):
+        ctx = MapContext.build(WIDE, "fixed_ankle", om)
+        x, s = settle(ctx, x0, 300)
+        if s:
+            return False
+        y, s = ctx(x)
+        return s == 0 and np.max(np.abs(y - x)) < 1e-7
+
+    lo, hi = r.omega - 0.2, r.omega
+    assert exists(hi) and not exists(lo)
+    while hi - lo > 1e-3:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if exists(mid) else (mid, hi)
+    assert abs(0.5 * (lo + hi) - r.edge.omega) < 0.01
+
+
+@pytest.mark.parametrize("case", ["ankle", "hip"])
+def test_edge_does_not_depend_on_step_or_tolerance(case, ankle_edge, hip_edge):
+    params, model, ref = ((WIDE, "fixed_ankle", ankle_edge) if case == "ankle"
+                          else (BENCHMARK, "fixed_hip", hip_edge))
+    kind = ref.edge.kind
+    assert kind == ("grazing" if case == "ankle" else "flip")
+    for step in (0.25, 0.7, 1.3):
+        for rtol in (1e-10, 1e-9):
+            if rtol == 1e-9 and step != 0.7:
+                continue
+            r = min_stride_frequency(params, model, step=step, rtol=rtol, atol=rtol * 1e-2)
+            assert r.edge.kind == kind, (step, rtol, r)
+            assert abs(r.edge.omega - ref.edge.omega) <= 0.01, (step, rtol, r.edge, ref.edge)
+
+
+def test_fixed_hip_flip_edges_and_band(hip_edge):
+    r = hip_edge
+    assert r.edge.kind == "flip"
+    assert r.edge.evidence["mu_unstable"].real < -1 < r.edge.evidence["mu_stable"].real + 1e-3 \
+        or r.edge.evidence["mu_unstable"].real < -1
+    assert len(r.bands) == 1
+    band = r.bands[0]
+    assert band.upper.kind == "flip" and band.lower.kind == "flip"
+    # the branch goes on below the band (unstable) until a margin vanishes
+    assert r.branch_end.kind in ("grazing", "fall", "scan_limit", "fold")
+    assert r.branch_end.omega < r.omega
+    assert r.rule == "lowest" and r.omega_first_band == r.omega_lowest_band == r.omega
+
+
+def test_edge_record_validates_its_kind():
+    assert set(EDGE_KINDS) >= {"flip", "fold", "torus", "grazing", "fall", "scan_limit",
+                               "solver_failure"}
+    with pytest.raises(ValueError, match="kind"):
+        Edge("lost", 1.0)
+
+
+@pytest.mark.parametrize("kw,name", [({"step_min": 0.0}, "step_min"),
+                                     ({"step_min": 0.5}, "step_min"),
+                                     ({"rule": "middle"}, "rule"),
+                                     ({"omega_min": 50.0}, "omega_min")])
+def test_continuation_settings_are_validated(kw, name):
+    base = dict(omega_max=30.0, omega_min=6.0, step=0.5, step_min=0.001, resolution=0.01)
+    with pytest.raises(ValueError, match=name):
+        ContinuationSettings(**{**base, **kw})
+
+
+# ---------------------------------------------------------------- margins
+def test_margins_agree_with_a_direct_simulation(ankle_edge):
+    """Margins of the engine's cycle against the SciPy reference integration of it."""
+    from frontal.reference import reference_flow
+
+    om = ankle_edge.omega + 0.3
+    r = periodic_orbit(WIDE, "fixed_ankle", om, guess=ankle_edge.orbit.state)
+    assert r.exists
+    ctx = MapContext.build(WIDE, "fixed_ankle", om)
+    out = reference_flow(ctx.model, ctx.p, r.state, 0.5 * ctx.period, ctx.psi0, rtol=1e-11,
+                         atol=1e-12)
+    td = [(t, yb) for t, kind, yb in out.events if kind == 1]
+    lo = [t for t, kind, _ in out.events if kind == 2]
+    assert len(td) == 1 and len(lo) == 1
+    t_td, y_td = td[0]
+    f_td = rigid.leg_force(t_td / ctx.p[P_T] + ctx.psi0, y_td[0], y_td[2], ctx.p)
+    m = r.margins
+    assert m["stance_force_touchdown"].value == pytest.approx(f_td, rel=1e-5, abs=1e-3)
+    assert m["double_support_time"].value == pytest.approx(lo[0] - t_td, abs=1e-7)
+    assert m["liftoff_before_section"].value == pytest.approx(0.5 * ctx.period - lo[0],
+                                                              abs=1e-7)
+    assert m["stance_force_min"].value <= m["stance_force_touchdown"].value + 1e-9
+    assert 0 < m["tilt_margin"].value <= math.radians(60)
+    assert m["swing_clearance"].value > 0
+    assert m["stance_force_touchdown"].unit == "N" and m["tilt_margin"].unit == "rad"
+
+
+def test_margins_shrink_towards_the_grazing_edge(ankle_edge):
+    b = ankle_edge.branch
+    ok = b[b.accepted & (b.omega > ankle_edge.omega)].sort_values("omega")
+    f = ok["margin_stance_force_touchdown"].to_numpy()
+    assert f[0] < 0.05 * f[-1]  # vanishing towards the edge from well above it
+
+
+# ---------------------------------------------------------------- solver robustness
+def test_probes_near_an_event_are_shortened_and_report_status(ankle_edge):
+    """At the last orbit before flight the default probes cross the event."""
+    x = ankle_edge.orbit.state
+    ctx = MapContext.build(WIDE, "fixed_ankle", ankle_edge.orbit.omega)
+    J, s = jacobian_fd(ctx, x, central=True, report=True)
+    assert s == 0 and J is not None
+    mu = np.linalg.eigvals(J)
+    assert np.max(np.abs(mu)) == pytest.approx(ankle_edge.orbit.max_multiplier, abs=1e-3)
+    # a point past the event: the Jacobian cannot be formed and says why
+    bad = x.copy()
+    ctx2 = MapContext.build(WIDE, "fixed_ankle", ankle_edge.orbit.omega - 0.3)
+    y, s0 = ctx2(bad)
+    assert s0 == st.FLIGHT
+    J2, s2 = jacobian_fd(ctx2, bad, report=True)
+    assert J2 is None and s2 == st.FLIGHT
+
+
+def test_newton_reports_the_event_its_trials_hit(ankle_edge):
+    om = ankle_edge.edge.bracket[0] - 0.05
+    ctx = MapContext.build(WIDE, "fixed_ankle", om)
+    out = newton(ctx, ankle_edge.orbit.state, J0=ankle_edge.orbit.jacobian)
+    assert out[2] != st.OK
+    assert out.near_event == st.FLIGHT or out[2] == st.FLIGHT
+
+
+# ---------------------------------------------------------------- arclength
+def test_arclength_goes_around_a_known_fold():
+    """P(x) = x + x^2 - mu: fixed points x = +-sqrt(mu), a fold at mu = 0."""
+    def F(z):
+        x, mu = z[0], z[1]
+        return np.array([x * x - mu]), 0
+
+    z0 = np.array([math.sqrt(1.0), 1.0])
+    z1 = np.array([math.sqrt(0.9), 0.9])
+    res = arclength(F, z0, z1, ds=0.1, max_steps=200, stop_after_fold=15)
+    assert len(res.folds) == 1
+    assert res.folds[0]["lam"] == pytest.approx(0.0, abs=1e-8)
+    assert res.folds[0]["z"][0] == pytest.approx(0.0, abs=1e-4)
+    pts = res.points
+    # it came back up on the other branch, x = -sqrt(mu)
+    assert pts[-1, 0] < 0 and pts[-1, 1] > 0
+    assert np.allclose(pts[:, 0] ** 2, pts[:, 1], atol=1e-8)
+
+
+# ---------------------------------------------------------------- extended option
+def test_swing_pd_in_double_support_is_an_option():
+    from frontal.models import extended as E
+
+    g0 = E.default_gains(BENCHMARK, None)
+    g1 = E.default_gains(BENCHMARK, {"swing_pd_double_support": True})
+    assert g0["swing_pd_ds"] == 0.0 and g1["swing_pd_ds"] == 1.0
+    assert {k: v for k, v in g1.items() if k != "swing_pd_ds"} == \
+        {k: v for k, v in g0.items() if k != "swing_pd_ds"}  # still passive stance joints
+    ga = E.default_gains(BENCHMARK, {"active": True, "swing_pd_double_support": True})
+    assert ga["kp_ankle"] == 150.0 and ga["swing_pd_ds"] == 1.0
+    m = get_model("extended")
+    ctx0 = MapContext.build(BENCHMARK, m, 20.0)
+    ctx1 = MapContext.build(BENCHMARK, m, 20.0, control={"swing_pd_double_support": True})
+    r0 = periodic_orbit(BENCHMARK, "extended", 20.0, describe_orbit=False)
+    assert r0.exists
+    # the same section state flows differently once the leading leg's PD stays on
+    y0, s0 = ctx0(r0.state)
+    y1, s1 = ctx1(r0.state)
+    assert s0 == s1 == 0
+    assert np.max(np.abs(y1 - y0)) > 1e-4
