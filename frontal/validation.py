@@ -158,12 +158,13 @@ def guess(value, dim: int):
     return x
 
 
-def orbit_options(*, omega_value, rtol, atol, tol=1e-10, method="newton", jacobian="auto",
+def orbit_options(*, omega_value, rtol, atol, tol=None, method="newton", jacobian="auto",
                   multipliers=True, describe_orbit=True) -> dict:
     """The options of :func:`frontal.periodic_orbit`, validated."""
     rtol, atol = tolerances(rtol, atol)
     return {"omega": omega(omega_value), "rtol": rtol, "atol": atol,
-            "tol": number("tol", tol, 0, 1, lo_open=True, hi_open=True),
+            # None: the map's own noise level at the integrator tolerance
+            "tol": None if tol is None else number("tol", tol, 0, 1, lo_open=True, hi_open=True),
             "method": choice("method", method, METHODS),
             "jacobian": choice("jacobian", jacobian, JACOBIANS),
             "multipliers": flag("multipliers", multipliers),
@@ -304,7 +305,7 @@ def model(name):
 
 
 def check_orbit(params, model_name, omega_value, *, guess=None, method="newton", control=None,
-                rtol=1e-10, atol=1e-12, tol=1e-10, multipliers=True, jacobian="auto",
+                rtol=1e-10, atol=1e-12, tol=None, multipliers=True, jacobian="auto",
                 describe_orbit=True) -> None:
     """Validate a call of :func:`frontal.periodic_orbit` (raises ``ValueError``)."""
     model_params(params)

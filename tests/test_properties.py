@@ -110,9 +110,11 @@ def check_orbit(r, model, omega):
 def check_search(r, resolution):
     if r.found:
         lo, hi = r.bracket
-        assert hi == r.omega and lo < hi
+        assert hi == r.omega
         if r.crossing != "none":  # "none": stable down to the bottom of the scan
-            assert hi - lo <= resolution * (1 + 1e-9)
+            assert lo < hi and hi - lo <= resolution * (1 + 1e-9)
+        else:  # stable at the scan's last orbit: an upper bound, at or above omega_min
+            assert r.at_scan_limit and lo <= hi
         assert r.orbit is not None and r.orbit.stable and r.orbit.omega == r.omega
     else:
         assert math.isnan(r.omega) and r.reason
@@ -185,14 +187,16 @@ def test_control_keys_and_values(model, control):
 @given(control=control_dicts)
 def test_extended_control_keys(control):
     known = {"kp_ankle", "kp_hip", "kp_swing", "kd_ankle", "kd_hip", "kd_swing", "zeta"}
+    flags = {"active", "swing_pd_double_support"}
     kind, res = outcome(get_model("extended").default_gains, BENCHMARK, control)
     if kind == "ok":
         assert set(res) == {"kp_ankle", "kd_ankle", "kp_stance", "kd_stance", "kp_swing",
-                            "kd_swing"}
+                            "kd_swing", "swing_pd_ds"}
         assert all(math.isfinite(v) and v >= 0 for v in res.values())
+        assert res["swing_pd_ds"] in (0.0, 1.0)
         if isinstance(control, dict):
-            assert set(control) <= known | {"active"}
-    elif isinstance(control, dict) and set(control) - known - {"active"}:
+            assert set(control) <= known | flags
+    elif isinstance(control, dict) and set(control) - known - flags:
         assert "known keys" in str(res)
 
 

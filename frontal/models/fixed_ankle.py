@@ -19,12 +19,21 @@ def _gains(params, control):
     return {"kp_stance": kp, "kd_stance": kd}
 
 
+SINGULAR_LEVER = 1e-6
+"""Smallest torso lever sqrt(d^2 + r_g^2), as a fraction of l0, the model accepts."""
+
+
 def _check(params):
     """With d = 0 and I = 0 the torso sits on the pelvis line: at zero tilt, l and theta
-    move it the same way and the mass matrix is singular (det = m^2 rho^2 sin^2 theta)."""
-    if params.torso_offset == 0 and params.gyration_radius == 0:
-        raise ValueError("torso_offset = 0 with gyration_radius = 0 makes the fixed-ankle "
-                         "model singular; use torso_offset > 0 or gyration_radius > 0")
+    move it the same way and the mass matrix is singular (det = m^2 rho^2 sin^2 theta).
+    Levers d, r_g far below the leg length leave it numerically singular, so both may not
+    be below ``SINGULAR_LEVER`` x l0 together."""
+    lever = (params.torso_offset ** 2 + params.gyration_radius ** 2) ** 0.5
+    if lever < SINGULAR_LEVER * params.leg_length:
+        raise ValueError(f"torso_offset = {params.torso_offset!r} m with gyration_radius = "
+                         f"{params.gyration_radius!r} m makes the fixed-ankle model singular; "
+                         f"need sqrt(torso_offset^2 + gyration_radius^2) >= "
+                         f"{SINGULAR_LEVER:g} x leg_length")
 
 
 MODEL = Model(
