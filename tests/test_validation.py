@@ -237,3 +237,11 @@ def test_run_chapter_refuses_stray_parameters():
     with pytest.raises(ValueError, match="recompute"):
         run_chapter(ROOT / "book" / "04_stiffness.ipynb", ROOT / "_build" / "x",
                     recompute="false")
+
+
+@pytest.mark.parametrize("d, rg", [(1e-38, 0.0), (1e-8, 0.0), (0.0, 1e-9)])
+def test_nearly_singular_fixed_ankle_is_refused(d, rg):
+    # found by the property test: such bodies made the integrator divide by zero
+    p = ModelParams(**{**BASE, "torso_offset": d, "gyration_radius": rg})
+    with pytest.raises(ValueError, match="singular"):
+        periodic_orbit(p, "fixed_ankle", 20.0)

@@ -1,4 +1,6 @@
 """Fixed-ankle model (paper Fig. 1b): stance leg vertical, the pelvis pivots on the stance hip."""
+import math
+
 from . import _engine_rigid, rigid
 from .. import validation
 from .base import Model
@@ -19,12 +21,22 @@ def _gains(params, control):
     return {"kp_stance": kp, "kd_stance": kd}
 
 
+SINGULAR_RATIO = 1e-5
+"""Smallest sqrt(d^2 + r_g^2) / l0 accepted: below about 1e-6 the mass matrix is singular
+in double precision and the integrator divides by zero."""
+
+
 def _check(params):
     """With d = 0 and I = 0 the torso sits on the pelvis line: at zero tilt, l and theta
-    move it the same way and the mass matrix is singular (det = m^2 rho^2 sin^2 theta)."""
-    if params.torso_offset == 0 and params.gyration_radius == 0:
-        raise ValueError("torso_offset = 0 with gyration_radius = 0 makes the fixed-ankle "
-                         "model singular; use torso_offset > 0 or gyration_radius > 0")
+    move it the same way and the mass matrix is singular (det = m^2 rho^2 sin^2 theta);
+    a torso offset and radius of gyration both within float noise of 0 are singular too."""
+    lever = math.hypot(params.torso_offset, params.gyration_radius)
+    if lever < SINGULAR_RATIO * params.leg_length:
+        raise ValueError(
+            f"torso_offset = {params.torso_offset:g} m with gyration_radius = "
+            f"{params.gyration_radius:g} m makes the fixed-ankle model singular; need "
+            f"sqrt(torso_offset^2 + gyration_radius^2) >= {SINGULAR_RATIO:g} * leg_length = "
+            f"{SINGULAR_RATIO * params.leg_length:g} m")
 
 
 MODEL = Model(
