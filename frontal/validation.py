@@ -315,11 +315,17 @@ def check_orbit(params, model_name, omega_value, *, guess=None, method="newton",
     m.default_gains(params, control)
 
 
+RULES = ("lowest", "first")
+MAX_POINTS = 1_000_000
+
+
 def check_search(params, model_name, *, control=None, omega_max=None, omega_min=None, step=None,
-                 resolution=0.01, rtol=None, atol=None) -> dict:
+                 resolution=0.01, rtol=None, atol=None, rule=None, step_min=None,
+                 max_points=None) -> dict:
     """Validate a call of :func:`frontal.search.min_stride_frequency` (raises ``ValueError``).
 
-    Returns the scan options with their defaults filled in.
+    Returns the scan options with their defaults filled in. ``rule``,
+    ``step_min`` and ``max_points`` are checked when given.
     """
     model_params(params)
     m = model(model_name)
@@ -328,8 +334,16 @@ def check_search(params, model_name, *, control=None, omega_max=None, omega_min=
         from .search import default_omega_max
 
         omega_max = default_omega_max(params)
-    return search_options(omega_max=omega_max, omega_min=omega_min, step=step,
-                          resolution=resolution, rtol=rtol, atol=atol)
+    out = search_options(omega_max=omega_max, omega_min=omega_min, step=step,
+                         resolution=resolution, rtol=rtol, atol=atol)
+    if rule is not None:
+        out["rule"] = choice("rule", rule, RULES)
+    if step_min is not None:
+        out["step_min"] = number("step_min", step_min,
+                                 MIN_RELATIVE_RESOLUTION * out["omega_max"], out["step"])
+    if max_points is not None:
+        out["max_points"] = integer("max_points", max_points, 1, MAX_POINTS)
+    return out
 
 
 __all__ = ["number", "integer", "flag", "word_flag", "choice", "omega", "tolerances", "guess",

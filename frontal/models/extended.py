@@ -93,7 +93,10 @@ firing a spurious touchdown. It moves real touchdowns by ~1e-9 m / 0.1 m/s =
 SWING_KP = 400.0
 """Passive swing-hip K_P (N m/rad), middle of the paper's 300-500 range."""
 CONTROL_KEYS = ("kp_ankle", "kp_hip", "kp_swing", "kd_ankle", "kd_hip", "kd_swing", "zeta")
-"""Numeric keys of the extended model's ``control`` (gains >= 0); ``"active"`` takes a bool."""
+"""Numeric keys of the extended model's ``control`` (gains >= 0)."""
+
+CONTROL_FLAGS = ("active",)
+"""Boolean keys of the extended model's ``control``."""
 
 ACTIVE_GAINS = {"kp_ankle": 150.0, "kp_hip": 300.0, "kp_swing": 500.0}
 """Active stance control K_P (N m/rad), paper section "Combination with active control"."""
@@ -465,7 +468,7 @@ def default_gains(params, control=None):
     """
     if isinstance(control, bool):
         control = {"active": control}
-    ctl = validation.gains("extended", control, CONTROL_KEYS, extra_flags=("active",))
+    ctl = validation.gains("extended", control, CONTROL_KEYS, extra_flags=CONTROL_FLAGS)
     active = bool(control) and ctl.pop("active", True)
     zeta = ctl.pop("zeta", 0.1)
     J = upright_inertias(params)
