@@ -201,7 +201,7 @@ MAX_JUMPS = 4
 class _Branch:
     """The stride-frequency continuation of one cycle (see :func:`min_stride_frequency`)."""
 
-    def __init__(self, params, model, control, settings, kw, orbit_fn):
+    def __init__(self, params, model, control, settings, kw, orbit_fn, until_stable=False):
         self.params, self.model, self.control = params, model, control
         self.s = settings
         self.kw = kw
@@ -213,6 +213,7 @@ class _Branch:
         self.acc = []        # accepted orbits, in the order found
         self.special = []
         self.scales = mg.scales(params)
+        self.until_stable = until_stable  # stop walking at the first stable orbit
 
     # ------------------------------------------------------------ solves
     def _call(self, omega, route, **kw):
@@ -343,6 +344,8 @@ class _Branch:
             if r.exists:
                 self.accept(r, "predictor")
                 seq.append(r)
+                if self.until_stable and r.stable:
+                    return None
                 h = min(s.step, 1.6 * h)
                 continue
             self.rows.append(_row(r, "predictor", False))
@@ -679,8 +682,37 @@ def min_stride_frequency(params: ModelParams, model="fixed_hip", control=None,
                               first.omega_low, lowest.omega_low, end)
 
 
-def has_stable_cycle(params: ModelParams, model="fixed_hip", **kw) -> bool:
-    return min_stride_frequency(params, model, **kw).found
+def has_stable_cycle(params: ModelParams, model="fixed_hip", control=None, omega_max=None,
+                     omega_min=None, step=None, rtol=None, atol=None, orbit_fn=None,
+                     **_ignored) -> bool:
+    """Whether the followed branch has a stable cycle anywhere in the scan.
+
+    The same continuation as :func:`min_stride_frequency`, stopped at the first
+    stable orbit (no edges are located).
+    """
+    model = get_model(model)
+    omega_max = default_omega_max(params) if omega_max is None else float(omega_max)
+    omega_min = 0.2 * omega_max if omega_min is None else float(omega_min)
+    step = omega_max / 60 if step is None else float(step)
+    settings = ContinuationSettings(omega_max=omega_max, omega_min=omega_min, step=step,
+                                    step_min=min(0.01 / 8, step))
+    kw = {"control": control, "describe_orbit": False}
+    if rtol is not None:
+        kw["rtol"] = rtol
+    if atol is not None:
+        kw["atol"] = atol
+    br = _Branch(params, model, control, settings, kw, orbit_fn, until_stable=True)
+    top = br.first_orbit()
+    if top is None:
+        return False
+    if top.stable:
+        return True
+    br.walk([top], -1)
+    if any(r.stable for r in br.acc):
+        return True
+    if top.omega < omega_max - 1e-9:
+        br.walk([top], +1)
+    return any(r.stable for r in br.acc)
 
 
 def min_hip_width(params: ModelParams, model="fixed_hip", lo=0.01, hi=None, resolution=1e-3,
