@@ -306,7 +306,7 @@ def specialised_source(model_module: str) -> str:
         "from numba import njit\n\n"
         "from .. import status as st\n"
         "from ..engine import MAX_GUARDS, _A, _B, _C, _E, _P, _dense\n"
-        "from ..variational import H_REL, _dim\n"
+        "from ..variational import H_FWD, H_REL, _dim\n"
         f"from .{model_module} import guards as _guards, reset as _reset, rhs as _rhs\n\n",
         _bind(inspect.getsource(integrate), plain),
         _bind(inspect.getsource(var.var_rhs), plain),

@@ -254,6 +254,9 @@ integrator; demanding it made the line search fail near events)."""
 
 STAGNATION = 100.0
 
+MAX_EVENT_TRIALS = 12
+"""Newton gives up after this many trial points that were not walking steps."""
+
 
 def map_noise(P, x) -> float:
     """Residual level below which |P(x) - x| is integrator noise (see :data:`NOISE_FACTOR`)."""
@@ -409,7 +412,7 @@ def newton(P, x0, tol=None, max_iter=40, J0=None, jac=None):
     -------
     NewtonOutcome
         Unpacks to ``(x, residual, status, iterations, J)``; ``J`` is the last
-        Jacobian of P used. Stops on the residual, or on stagnation (a full
+        Jacobian of P used (Broyden-updated along the accepted steps). Stops on the residual, or on stagnation (a full
         Newton step shorter than the noise level).
     """
     jac = jac or _default_jac(P)
@@ -463,6 +466,9 @@ def newton(P, x0, tol=None, max_iter=40, J0=None, jac=None):
                     break  # near the noise floor damping does not help: stagnation
             else:
                 trials[int(s)] = trials.get(int(s), 0) + 1
+                if sum(trials.values()) >= MAX_EVENT_TRIALS:
+                    # the iterates keep hitting an event: the orbit (if any) is past it
+                    return NewtonOutcome(x, res, st.NO_CONVERGENCE, it, J, hist, trials, tol)
             lam *= 0.5
         if not accepted:
             if fresh and res <= STAGNATION * noise:
@@ -473,6 +479,12 @@ def newton(P, x0, tol=None, max_iter=40, J0=None, jac=None):
             J = None  # stale chord matrix: recompute and retry
             continue
         slow = rest > 0.2 * res
+        # Broyden's rank-one update of the chord matrix along the step taken
+        # (no map evaluations; turns the chord's linear rate superlinear)
+        sx = xt - x
+        ss = float(sx @ sx)
+        if ss > 0.0:
+            J = J + np.outer((ft - fx) - J @ sx, sx) / ss
         x, fx, r, res = xt, ft, rt, rest
         hist.append(res)
         if slow and not fresh:

@@ -195,3 +195,46 @@ def multiplier_plot(ax, branches, models=("fixed_hip", "fixed_ankle")):
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     return ax
+
+
+def edge_margin_figure(df, model="fixed_ankle", margin="stance_force_touchdown", window=2.0,
+                       fig=None):
+    """Largest |mu| and an event margin against omega near a branch's lower end.
+
+    ``df`` is one model's rows of :func:`frontal.studies_edges.edge_margin_study`
+    (accepted orbits). Stable orbits solid, unstable dotted; the named edge is
+    marked. Returns the figure.
+    """
+    import matplotlib.pyplot as plt
+
+    from .margins import BY_NAME
+
+    g = df[df.model == model].sort_values("omega")
+    edge = float(g.edge_omega.iloc[0])
+    g = g[g.omega <= edge + window]
+    fig = fig or plt.figure(figsize=(8, 3.4))
+    ax1, ax2 = fig.subplots(1, 2, sharex=True)
+    c = MODEL_COLORS.get(model, "C0")
+    st_ = g.stable.astype(bool).to_numpy()
+    mu = g.max_multiplier.to_numpy()
+    ax1.plot(g.omega, np.where(st_, mu, np.nan), "-", color=c, label="stable")
+    ax1.plot(g.omega, np.where(st_, np.nan, mu), ":", color=c, label="unstable")
+    ax1.axhline(1.0, color="k", lw=0.8)
+    ax1.set_ylabel(r"largest $|\mu|$")
+    col = f"margin_{margin}"
+    ax2.plot(g.omega, g[col], ".-", color=c, ms=3)
+    ax2.axhline(0.0, color="k", lw=0.8)
+    spec = BY_NAME.get(margin)
+    ax2.set_ylabel(f"{spec.label if spec else margin} ({spec.unit if spec else ''})",
+                   fontsize=8)
+    kind, event = g.edge_kind.iloc[0], g.edge_event.iloc[0]
+    for ax in (ax1, ax2):
+        ax.axvline(edge, color="C3", ls="--", lw=0.8)
+        ax.set_xlabel(r"stride frequency $\omega_s$ (rad/s)")
+        ax.grid(alpha=0.3)
+    ax1.legend(fontsize=7)
+    what = f"{kind}" + (f" ({event})" if isinstance(event, str) and event else "")
+    fig.suptitle(f"{MODEL_LABELS.get(model, model)}, w = {g.hip_width.iloc[0]:.2f} m: "
+                 f"lower edge {edge:.3f} rad/s, {what}", fontsize=9)
+    fig.tight_layout()
+    return fig

@@ -8,8 +8,9 @@ matrix (Aizerman & Gantmacher; Hiskens & Pai 2000)
     S = R_y + (f+ - R_y f- - R_t) g_y / (g_y f- + g_t),
 
 which accounts for the event time moving with the initial state. A, g_y,
-R_y and R_t are central differences of the model's *algebraic* functions
-(no integration inside, so their error is ~1e-10), unlike finite differences
+R_y and R_t are differences of the model's *algebraic* functions (no integration
+inside: A by forward differences at sqrt(eps), error ~1e-8; the event terms by
+central ones, error ~1e-10), unlike finite differences
 of the whole flow, whose error is set by the integrator tolerance.
 
 These functions take the model's ``rhs, guards, reset`` as their first
@@ -24,6 +25,9 @@ import numpy as np
 from numba import njit
 
 H_REL = 1e-6
+"""Relative step of the central differences at events (guard gradient, reset derivatives)."""
+H_FWD = 1.5e-8
+"""Relative step of the forward differences for A = df/dy along the flow (sqrt of eps)."""
 
 
 @njit(cache=True)
@@ -39,17 +43,15 @@ def var_rhs(rhs, phase, t, ya, psi, p, dya):
     rhs(phase, t, y, psi, p, f0)
     A = np.empty((n, n))
     fp = np.empty(n)
-    fm = np.empty(n)
     for j in range(n):
-        hj = H_REL * max(1.0, abs(y[j]))
+        # forward differences at sqrt(eps): error ~1e-8, half the rhs calls of central ones
+        hj = H_FWD * max(1.0, abs(y[j]))
         yj = y[j]
         y[j] = yj + hj
         rhs(phase, t, y, psi, p, fp)
-        y[j] = yj - hj
-        rhs(phase, t, y, psi, p, fm)
         y[j] = yj
         for i in range(n):
-            A[i, j] = (fp[i] - fm[i]) / (2.0 * hj)
+            A[i, j] = (fp[i] - f0[i]) / hj
     for i in range(n):
         dya[i] = f0[i]
     for i in range(n):

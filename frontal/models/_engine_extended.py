@@ -5,7 +5,7 @@ from numba import njit
 
 from .. import status as st
 from ..engine import MAX_GUARDS, _A, _B, _C, _E, _P, _dense
-from ..variational import H_REL, _dim
+from ..variational import H_FWD, H_REL, _dim
 from .extended import guards as _guards, reset as _reset, rhs as _rhs
 
 
@@ -222,17 +222,15 @@ def var_rhs(phase, t, ya, psi, p, dya):
     _rhs(phase, t, y, psi, p, f0)
     A = np.empty((n, n))
     fp = np.empty(n)
-    fm = np.empty(n)
     for j in range(n):
-        hj = H_REL * max(1.0, abs(y[j]))
+        # forward differences at sqrt(eps): error ~1e-8, half the rhs calls of central ones
+        hj = H_FWD * max(1.0, abs(y[j]))
         yj = y[j]
         y[j] = yj + hj
         _rhs(phase, t, y, psi, p, fp)
-        y[j] = yj - hj
-        _rhs(phase, t, y, psi, p, fm)
         y[j] = yj
         for i in range(n):
-            A[i, j] = (fp[i] - fm[i]) / (2.0 * hj)
+            A[i, j] = (fp[i] - f0[i]) / hj
     for i in range(n):
         dya[i] = f0[i]
     for i in range(n):
