@@ -94,12 +94,16 @@ def check_params(p: ModelParams):
     assert p.profile in ("quintic", "sinusoid")
 
 
-def check_orbit(r, model, omega):
+def check_orbit(r, model, omega, rtol=1e-10, atol=1e-12):
+    from frontal import orbits
+
     assert r.omega == pytest.approx(float(omega))
     if r.exists:
         dim = get_model(model).section_dim
         assert r.state.shape == (dim,) and np.all(np.isfinite(r.state))
-        assert r.residual <= 1e-6
+        # Newton stops at the map's noise or stagnates within STAGNATION times it
+        noise = orbits.NOISE_FACTOR * (rtol * max(1.0, float(np.max(np.abs(r.state)))) + atol)
+        assert r.residual <= max(1e-6, 1.01 * orbits.STAGNATION * noise)
         if len(r.multipliers):
             assert np.all(np.isfinite(r.multipliers)) and len(r.multipliers) == dim
             assert r.stable == (r.max_multiplier < 1)
@@ -165,7 +169,7 @@ def test_periodic_orbit_options(model, omega, rtol, atol, method, jacobian, gues
     kind, res = outcome(periodic_orbit, BENCHMARK, model, omega, guess=guess, method=method,
                         rtol=rtol, atol=atol, jacobian=jacobian, describe_orbit=False)
     if kind == "ok":
-        check_orbit(res, model, omega)
+        check_orbit(res, model, omega, rtol, atol)
         assert isinstance(rtol, float) and 1e-13 <= rtol < 1 and atol > 0
 
 
