@@ -83,8 +83,6 @@ def run_chapter(nb: Path, out_dir: Path, recompute=False, quick=False, kernel="p
     """Execute one chapter with papermill; returns the executed copy's path."""
     import papermill as pm
 
-    out_dir.mkdir(parents=True, exist_ok=True)
-    out = out_dir / nb.name
     from . import validation
 
     params = {"recompute": validation.flag("recompute", recompute),
@@ -96,6 +94,8 @@ def run_chapter(nb: Path, out_dir: Path, recompute=False, quick=False, kernel="p
                          f"{', '.join(declared)}")
     params.update(extra or {})
     params = {k: v for k, v in params.items() if k in declared}
+    out_dir.mkdir(parents=True, exist_ok=True)
+    out = out_dir / nb.name
     pm.execute_notebook(str(nb), str(out), parameters=params, kernel_name=kernel,
                         cwd=str(nb.parent), progress_bar=False)
     return out
