@@ -249,26 +249,30 @@ def study_function(compute: Callable):
 
 
 def study_hash(compute: Callable) -> tuple[str, str]:
-    """``(name, sha256)`` of the study function's source and of the package functions it calls."""
+    """``(name, sha256)`` of the study function's source and of the package functions it
+    calls (hashed in sorted order of their qualified names, so the hash is the same in
+    every process)."""
     core = _core_module_names()
     root = study_function(compute)
-    seen, todo, h = set(), [root], hashlib.sha256()
+    home = getattr(root, "__module__", "frontal")
+    sources, todo = {}, [root]
     if compute is not root and inspect.isfunction(compute):
         todo.append(compute)
     while todo:
         fn = todo.pop()
         ident = f"{getattr(fn, '__module__', '')}.{getattr(fn, '__qualname__', repr(fn))}"
-        if ident in seen:
+        if ident in sources:
             continue
-        seen.add(ident)
         try:
-            src = inspect.getsource(fn)
+            sources[ident] = inspect.getsource(fn)
         except (OSError, TypeError):
-            src = ident
-        h.update(ident.encode() + b"\0" + src.encode() + b"\0")
+            sources[ident] = ident
         if inspect.isfunction(fn):
-            todo.extend(_referenced(fn, core, getattr(root, "__module__", "frontal")))
-    name = f"{getattr(root, '__module__', '')}.{getattr(root, '__qualname__', repr(root))}"
+            todo.extend(_referenced(fn, core, home))
+    h = hashlib.sha256()
+    for ident in sorted(sources):
+        h.update(ident.encode() + b"\0" + sources[ident].encode() + b"\0")
+    name = f"{home}.{getattr(root, '__qualname__', repr(root))}"
     return name, h.hexdigest()
 
 

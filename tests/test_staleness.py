@@ -143,3 +143,17 @@ def test_committed_caches_are_current():
                        env={**__import__("os").environ, "FRONTAL_DATA": str(C.DATA_DIR)})
     assert r.returncode == 0, r.stdout + r.stderr
     assert r.stdout.strip().startswith("all ") and r.stdout.strip().endswith("caches current")
+
+
+def test_fingerprints_are_the_same_in_every_process():
+    """What --check computes must equal what a recompute in another process recorded."""
+    code = ("import json; from frontal import reproduce; recs, _ = reproduce.cache_report(); "
+            "print(json.dumps({r['key']: r['fingerprint'] for r in recs}, sort_keys=True))")
+    outs = []
+    for seed in ("1", "2"):
+        env = {**__import__("os").environ, "PYTHONHASHSEED": seed, "PYTHONPATH": str(ROOT)}
+        r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
+                           text=True, timeout=300, env=env)
+        assert r.returncode == 0, r.stderr
+        outs.append(r.stdout)
+    assert outs[0] == outs[1] and len(outs[0]) > 100
