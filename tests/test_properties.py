@@ -131,8 +131,12 @@ FIELD_VALUES = {"mass": near(80.0), "stiffness": near(10_000.0), "leg_length": n
                                                                        "Quintic", 1, None]),
                                            "masss": hs.floats(1, 100)}))
 def test_model_params_valid_or_value_error(fields):
+    import warnings
+
     base = {"mass": 80.0, "stiffness": 10_000.0, "leg_length": 0.9, "hip_width": 0.45}
-    kind, res = outcome(ModelParams.from_dict, {**base, **fields})
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # hips wider than the legs warn
+        kind, res = outcome(ModelParams.from_dict, {**base, **fields})
     if kind == "ok":
         check_params(res)
     if any(isinstance(v, (bool, str, type(None))) for k, v in fields.items() if k != "profile"):
