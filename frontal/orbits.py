@@ -585,7 +585,9 @@ def periodic_orbit(params: ModelParams, model="fixed_hip", omega: float = 20.0, 
     -------
     OrbitResult
     """
-    validation.check_orbit(params, model, omega, guess=guess, method=method, control=control, rtol=rtol, atol=atol, tol=tol, multipliers=multipliers, jacobian=jacobian, describe_orbit=describe_orbit)  # noqa: E501
+    validation.check_orbit(params, model, omega, guess=guess, method=method, control=control,
+                           rtol=rtol, atol=atol, tol=tol, multipliers=multipliers,
+                           jacobian=jacobian, describe_orbit=describe_orbit)
     ctx = MapContext.build(params, model, omega, control, rtol, atol)
     return shoot(ctx, params, guess=guess, method=method, control=control, tol=tol,
                  multipliers=multipliers, jacobian=jacobian, describe_orbit=describe_orbit,

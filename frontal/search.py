@@ -636,7 +636,9 @@ def min_stride_frequency(params: ModelParams, model="fixed_hip", control=None,
     -------
     MinFrequencyResult
     """
-    validation.check_search(params, model, control=control, omega_max=omega_max, omega_min=omega_min, step=step, resolution=resolution, rtol=rtol, atol=atol)  # noqa: E501
+    validation.check_search(params, model, control=control, omega_max=omega_max,
+                            omega_min=omega_min, step=step, resolution=resolution, rtol=rtol,
+                            atol=atol, rule=rule, step_min=step_min, max_points=max_points)
     model = get_model(model)
     if not (isinstance(resolution, (int, float)) and math.isfinite(resolution)
             and resolution > 0):
@@ -726,9 +728,12 @@ def min_hip_width(params: ModelParams, model="fixed_hip", lo=0.01, hi=None, reso
     threshold in between (paper §"Effect of hip width"); returns ``nan`` if
     ``hi`` has no stable cycle, ``lo`` if ``lo`` already has one.
     """
-    hi = 2 * params.hip_width if hi is None else float(hi)
-    if not (0 < lo < hi):
-        raise ValueError(f"need 0 < lo < hi for hip_width bounds, got {lo!r}, {hi!r}")
+    validation.model_params(params)
+    hi = 2 * params.hip_width if hi is None else validation.number("hi", hi, 0, None, lo_open=True)
+    lo = validation.number("lo", lo, 0, hi, lo_open=True, hi_open=True)
+    # a bisection that the floats can finish: at least 1e-9 of the bracket's top
+    resolution = validation.number("resolution", resolution, validation.MIN_RELATIVE_RESOLUTION * hi,
+                                   hi - lo)
     if not has_stable_cycle(params.replace(hip_width=hi), model, **kw):
         return math.nan
     if has_stable_cycle(params.replace(hip_width=lo), model, **kw):

@@ -245,3 +245,15 @@ def test_nearly_singular_fixed_ankle_is_refused(d, rg):
     p = ModelParams(**{**BASE, "torso_offset": d, "gyration_radius": rg})
     with pytest.raises(ValueError, match="singular"):
         periodic_orbit(p, "fixed_ankle", 20.0)
+
+
+@pytest.mark.parametrize("kw, name", [({"resolution": 0.0}, "resolution"),
+                                      ({"resolution": float("nan")}, "resolution"),
+                                      ({"resolution": 1e-30}, "resolution"),
+                                      ({"lo": -0.1}, "lo"), ({"hi": float("inf")}, "hi")])
+def test_min_hip_width_refuses_unresolvable_brackets(kw, name):
+    # resolution = 0 used to bisect forever
+    from frontal import min_hip_width
+
+    with pytest.raises(ValueError, match=name):
+        min_hip_width(ModelParams(**BASE), "fixed_hip", **kw)
