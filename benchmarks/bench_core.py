@@ -212,7 +212,16 @@ def synthetic_row(i, rng):
                 "bracket_low": w - 0.01, "bracket_high": w, "crossing": "flip",
                 "reason": "ok", "upper_edge": math.nan, "omega_max": 2.5 * w,
                 "max_multiplier_at_edge": float(rng.uniform(0.9, 1)), "nmaps": 800,
-                "found": True, "ok": True, "time_s": 0.3})
+                "found": True, "ok": True, "time_s": 0.3, "rule": "lowest", "n_bands": 1,
+                "omega_min_first_band": w, "omega_min_lowest_band": w,
+                "bands": f"[{w:.2f}, {2 * w:.2f}] (flip/flip)", "branch_end": "grazing",
+                "branch_end_event": "stance_force_min", "branch_end_omega": 0.5 * w,
+                "edge_kind": "flip", "edge_event": "", "edge_omega": w - 0.005,
+                "edge_value": 1.0, "edge_precision": 0.01})
+    row.update({f"margin_{k}": float(rng.uniform(0, 1)) for k in (
+        "stance_force_touchdown", "stance_force_min", "leading_force_touchdown",
+        "leading_force_min", "double_support_time", "liftoff_before_section",
+        "swing_clearance", "tilt_margin")})
     return row
 
 
@@ -321,6 +330,12 @@ def main(argv=None):
         ("  same, engine at rtol 1e-9 (omega_min change "
          f"{out['omega_gap_1e9']:.1e} rad/s)", fmt_t(out["search_engine_1e9"]), "< 0.2 s",
          out["search_engine_1e9"] < 0.2),
+        ("  same, against the aim", fmt_t(e), "~ 50 ms (aim)", e < 0.05),
+    ]
+    if "ext_search_engine" in out:
+        checks.append(("min_stride_frequency, extended, engine", fmt_t(out["ext_search_engine"]),
+                       "< 5 s", out["ext_search_engine"] < 5.0))
+    checks += [
         ("paper's route / engine", f"{out['search_paper'] / e:.0f}x", ">= 100x",
          out["search_paper"] / e >= 100),
         ("scipy reference / engine", f"{out['search_scipy'] / e:.0f}x", ">= 20x",

@@ -2,7 +2,7 @@
 
 A followed branch of cycles is a table of accepted steps plus a list of
 special points. Every special point is an :class:`Edge` named by what
-happens there (MODEL_NOTES-style vocabulary, cf. AUTO's point types):
+happens there (the modelling conventions' vocabulary, cf. AUTO's point types):
 
 ============== ===============================================================
 ``flip``       a real multiplier leaves the unit circle through -1

@@ -198,7 +198,7 @@ def multiplier_plot(ax, branches, models=("fixed_hip", "fixed_ankle")):
 
 
 def edge_margin_figure(df, model="fixed_ankle", margin="stance_force_touchdown", window=2.0,
-                       fig=None):
+                       fig=None, case=None):
     """Largest |mu| and an event margin against omega near a branch's lower end.
 
     ``df`` is one model's rows of :func:`frontal.studies_edges.edge_margin_study`
@@ -209,7 +209,8 @@ def edge_margin_figure(df, model="fixed_ankle", margin="stance_force_touchdown",
 
     from .margins import BY_NAME
 
-    g = df[df.model == model].sort_values("omega")
+    g = df[(df.model == model) & ((df.case == case) if case is not None else True)]
+    g = g.sort_values("omega")
     edge = float(g.edge_omega.iloc[0])
     g = g[g.omega <= edge + window]
     fig = fig or plt.figure(figsize=(8, 3.4))
@@ -238,3 +239,38 @@ def edge_margin_figure(df, model="fixed_ankle", margin="stance_force_touchdown",
                  f"lower edge {edge:.3f} rad/s, {what}", fontsize=9)
     fig.tight_layout()
     return fig
+
+
+def band_figure(df, case, ax=None):
+    """Largest |mu| along one followed branch with its stable bands shaded.
+
+    ``df``: rows of :func:`frontal.studies_edges.edge_margin_study`; ``case`` one of its cases.
+    """
+    import matplotlib.pyplot as plt
+
+    g = df[df.case == case].sort_values("omega")
+    ax = ax or plt.gca()
+    c = MODEL_COLORS.get(g.model.iloc[0], "C0")
+    st_ = g.stable.astype(bool).to_numpy()
+    mu = g.max_multiplier.to_numpy()
+    om = g.omega.to_numpy()
+    ax.plot(om, np.where(st_, mu, np.nan), "-", color=c, label="stable")
+    ax.plot(om, np.where(st_, np.nan, mu), ":", color=c, label="unstable")
+    ax.axhline(1.0, color="k", lw=0.8)
+    # shade the runs of stable orbits
+    i = 0
+    while i < len(om):
+        if st_[i]:
+            j = i
+            while j + 1 < len(om) and st_[j + 1]:
+                j += 1
+            ax.axvspan(om[i], om[j], color=c, alpha=0.12, lw=0)
+            i = j + 1
+        else:
+            i += 1
+    ax.set_xlabel(r"stride frequency $\omega_s$ (rad/s)")
+    ax.set_ylabel(r"largest $|\mu|$")
+    ax.set_title(f"{case}: {g.bands.iloc[0]}", fontsize=8)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    return ax

@@ -285,7 +285,7 @@ def same_natural_frequency(base: ModelParams, omega_ns, masses, models=MODELS,
 # chapter 9: conventions the paper leaves open
 # --------------------------------------------------------------------------
 VARIANTS = {
-    "baseline": {},
+    "baseline": {"_models": ("fixed_hip", "fixed_ankle", "extended")},
     "swing fraction 0.3": {"swing_fraction": 0.3},
     "swing fraction 0.5": {"swing_fraction": 0.5},
     "sinusoid profile": {"profile": "sinusoid"},
@@ -296,14 +296,14 @@ VARIANTS = {
     "torso offset 0": {"torso_offset": 0.0},
     "torso offset 0.1 m": {"torso_offset": 0.1},
     "torso offset 0.3 m": {"torso_offset": 0.3},
-    "extended: swing PD off in double support (baseline)": {"_models": ("extended",)},
     "extended: swing PD on in double support": {
         "_models": ("extended",), "_control": {"swing_pd_double_support": True}},
 }
 """One change at a time from the baseline conventions. A variant is a dict of
 :class:`ModelParams` changes; the keys ``_models`` (models to run instead of
 both simple ones) and ``_control`` (the ``control`` option of the search) are
-not parameters."""
+not parameters. The baseline also runs the extended model (its swing-hip PD
+switched off at touchdown), the reference of the last variant."""
 
 
 REF_FACTOR = 1.3
@@ -522,8 +522,8 @@ def same_omega_study(recompute=False, quick=False):
 
 def convention_study(recompute=False, quick=False):
     """Chapter 9: the conventions the paper leaves open."""
-    variants = ({k: VARIANTS[k] for k in ("baseline", "sinusoid profile")} if quick
-                else VARIANTS)
+    variants = ({"baseline": {}, "sinusoid profile": VARIANTS["sinusoid profile"]} if quick
+                else VARIANTS)  # quick: the two simple models only
     wns = (14.0,) if quick else (11.0, 16.0)
     widths = {"fixed_hip": SWEEP_BASE.hip_width, "fixed_ankle": NARROW_WIDTH}
     p = {"base": SWEEP_BASE, "variants": variants, "omega_ns": list(wns), "models": MODELS,

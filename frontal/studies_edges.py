@@ -45,9 +45,18 @@ KIND_OF_CROSSING = {v: k for k, v in CROSSING.items()}
 KIND_OF_CROSSING.update({"complex": "torus", "lost": "lost (unnamed)", "error": "error"})
 
 
-def _edge_branch(params, model):
+TWO_BANDS_SET = BENCHMARK.replace(hip_width=0.36, gyration_radius=0.3)
+"""Fixed-ankle set (narrow hips, torso inertia) whose branch has a second, low stable band."""
+
+CASES = (("fixed ankle, w = 0.54 m", "fixed_ankle", GRAZING_SET),
+         ("fixed hip, w = 0.45 m", "fixed_hip", BENCHMARK),
+         ("fixed ankle, w = 0.36 m, r_g = 0.3 m", "fixed_ankle", TWO_BANDS_SET))
+
+
+def _edge_branch(params, model, case=""):
     r = min_stride_frequency(params, model)
     b = r.branch[r.branch.accepted].copy()
+    b["case"] = case
     b["model"] = model
     b["hip_width"] = params.hip_width
     b["edge_kind"] = r.edge.kind if r.edge else ""
@@ -57,23 +66,34 @@ def _edge_branch(params, model):
     b["branch_end"] = r.branch_end.kind if r.branch_end else ""
     b["branch_end_omega"] = r.branch_end.omega if r.branch_end else float("nan")
     b["bands"] = r.bands_text()
+    b["omega_min_first_band"] = r.omega_first_band
     return b
 
 
 def edge_margin_study(recompute=False, quick=False):
-    """Followed branches with their margins: fixed ankle at w = 0.54 m, fixed hip at 0.45 m."""
+    """Followed branches with their margins (one row per accepted orbit), for :data:`CASES`:
+    fixed ankle at w = 0.54 m (grazing), the fixed-hip benchmark (flips) and a
+    fixed-ankle set with two stable bands."""
     from .studies import _cached
 
-    cases = [("fixed_ankle", GRAZING_SET), ("fixed_hip", BENCHMARK)]
-    p = {"cases": [{"model": m, "params": q} for m, q in cases]}
+    p = {"cases": [{"case": c, "model": m, "params": q} for c, m, q in CASES]}
     return _cached("edge_margins", p, lambda: pd.concat(
-        [_edge_branch(q, m) for m, q in cases], ignore_index=True), recompute, quick)
+        [_edge_branch(q, m, c) for c, m, q in CASES], ignore_index=True), recompute, quick)
 
 
 def _kind_column(df: pd.DataFrame) -> pd.Series:
+    """Lower-edge kind per row; ``"no stable cycle"`` where the search found none."""
     if "crossing" in df:
-        return df["crossing"].astype(str).map(lambda c: KIND_OF_CROSSING.get(c, c))
-    return df["edge_kind"].astype(str)
+        k = df["crossing"].astype(str).map(lambda c: KIND_OF_CROSSING.get(c, c))
+    else:
+        k = df["edge_kind"].astype(str)
+    if "found" in df:
+        none = ~df["found"].astype(str).str.lower().isin(["true", "1", "1.0"])
+    elif "omega_min" in df:
+        none = df["omega_min"].isna()
+    else:
+        return k
+    return k.where(~none | (k == "error"), "no stable cycle")
 
 
 def edge_kinds(quick=False, directory=None, studies=STUDIES) -> pd.DataFrame:
@@ -96,7 +116,7 @@ def edge_kinds(quick=False, directory=None, studies=STUDIES) -> pd.DataFrame:
         rows.append({"study": label, "key": key, "searches": len(df), **counts})
     out = pd.DataFrame(rows).fillna(0)
     order = ["study", "key", "searches", "flip", "fold", "torus", "grazing", "fall",
-             "scan_limit", "solver_failure", "lost (unnamed)", "error"]
+             "scan_limit", "no stable cycle", "solver_failure", "lost (unnamed)", "error"]
     cols = [c for c in order if c in out] + [c for c in out if c not in order]
     out = out[cols] if len(out) else out
     for c in out.columns[2:]:
@@ -148,8 +168,11 @@ def rule_differences(df: pd.DataFrame) -> pd.DataFrame:
 
 
 def swing_pd_rows(conventions: pd.DataFrame) -> pd.DataFrame:
-    """The conventions table's extended-model rows (swing PD off / on in double support)."""
-    g = conventions[conventions.variant.astype(str).str.startswith("extended")]
+    """The conventions table's extended-model rows: baseline (swing PD off in double
+    support) and the variant that keeps it on."""
+    g = conventions[(conventions.model == "extended")
+                    & (conventions.variant.isin(["baseline"])
+                       | conventions.variant.astype(str).str.startswith("extended"))]
     cols = [c for c in ("variant", "omega_n", "omega_min", "crossing", "n_bands",
                         "omega_min_first_band", "omega_ref", "max_multiplier_ref", "bands")
             if c in g]
