@@ -2,9 +2,12 @@
 
 Along a cycle every event condition of the hybrid model has a distance to
 its boundary: the stance leg's force before touchdown (flight when it falls
-to 0), the leading leg's force after touchdown, the time spent in double
-support, the time left between liftoff and the Poincare section, the swing
-foot's height at the section and the tilt against the fall limit. A branch of
+to 0), the leading leg's force after touchdown, the trailing leg's force at a
+dip in double support (a dip to 0 is an earlier liftoff), the time spent in
+double support, the time left between liftoff and the Poincare section, the swing
+foot's height at the section, how the new swing foot lifts after liftoff (it
+leaves the ground like (t - t_liftoff)^3; a dip back is a touchdown before the
+section) and the tilt against the fall limit. A branch of
 cycles that ends without a multiplier leaving the unit circle ends because
 one of these margins reaches zero (a *grazing* edge); continuation watches
 them to find where and why (:mod:`frontal.continuation`).
@@ -43,12 +46,19 @@ SPECS = (
                "leading-leg force just after touchdown"),
     MarginSpec("leading_force_min", "N", st.LEADING_LIFTOFF,
                "smallest leading-leg force in double support"),
+    MarginSpec("trailing_force_dip", "N", st.EARLY_TOUCHDOWN,
+               "trailing-leg force at its dip in double support, before the final descent "
+               "to liftoff"),
     MarginSpec("double_support_time", "s", st.LEADING_LIFTOFF,
                "double-support time"),
     MarginSpec("liftoff_before_section", "s", st.NO_LIFTOFF,
                "time from liftoff to the Poincare section"),
     MarginSpec("swing_clearance", "m", st.SWING_FOOT_BELOW_GROUND,
                "swing-foot height at the Poincare section (mid-swing)"),
+    MarginSpec("swing_dip", "m", st.NEGATIVE_TOUCHDOWN_FORCE,
+               "swing-foot height at a dip during swing, before its final descent"),
+    MarginSpec("swing_lift", "m/s^3", st.EARLY_TOUCHDOWN,
+               "lift of the new swing foot after liftoff, c in height = c (t - t_liftoff)^3"),
     MarginSpec("tilt_margin", "rad", st.FALL,
                "fall limit minus the largest tilt"),
 )
@@ -57,15 +67,20 @@ NAMES = tuple(s.name for s in SPECS)
 
 STATUS_MARGINS = {
     st.FLIGHT: ("stance_force_touchdown", "stance_force_min"),
-    st.NEGATIVE_TOUCHDOWN_FORCE: ("leading_force_touchdown",),
-    st.LEADING_LIFTOFF: ("leading_force_min", "double_support_time"),
+    st.NEGATIVE_TOUCHDOWN_FORCE: ("leading_force_touchdown", "swing_lift", "swing_dip"),
+    st.LEADING_LIFTOFF: ("leading_force_min", "trailing_force_dip", "double_support_time"),
     st.NO_LIFTOFF: ("liftoff_before_section",),
     st.SWING_FOOT_BELOW_GROUND: ("swing_clearance",),
-    st.EARLY_TOUCHDOWN: ("swing_clearance",),
+    st.EARLY_TOUCHDOWN: ("trailing_force_dip", "swing_lift", "swing_clearance"),
     st.NO_TOUCHDOWN: ("swing_clearance",),
     st.FALL: ("tilt_margin",),
 }
 """Which margins a failure status points at (the first is the usual one)."""
+
+ONLY_WHEN_POINTED = ("swing_lift",)
+"""Margins used to name a branch end only when the failing solves hit the event they
+guard: the swing foot's lift after liftoff is measured over a short flow and can be
+slightly negative at an existing cycle (a dip within the touchdown tolerance)."""
 
 
 @dataclass(frozen=True)
@@ -123,9 +138,23 @@ def scales(params) -> dict:
 
     f = params.mass * GRAVITY
     return {"stance_force_touchdown": f, "stance_force_min": f, "leading_force_touchdown": f,
+            "trailing_force_dip": f,
             "leading_force_min": f, "double_support_time": 0.05, "liftoff_before_section": 0.05,
-            "swing_clearance": 0.1 * params.leg_length, "tilt_margin": 1.0}
+            "swing_clearance": 0.1 * params.leg_length, "swing_dip": 0.1 * params.leg_length,
+            "swing_lift": 100.0,
+            "tilt_margin": 1.0}
 
+
+def _interior_dip(v) -> float:
+    """Smallest interior local minimum of ``v`` (nan if none): a guard that dips towards
+    zero and recovers before it finally crosses."""
+    mins = [v[k] for k in range(1, len(v) - 1) if v[k - 1] > v[k] <= v[k + 1]]
+    return float(min(mins)) if mins else float("nan")
+
+
+LIFT_FRACTION = 1e-3
+"""Flow length (fraction of the time from liftoff to the section) over which the
+new swing foot's lift coefficient c in height = c (t - t_liftoff)^3 is measured."""
 
 RECORD_STEPS = 4000
 """Step budget of the recorded half stride (a half stride takes about a hundred
@@ -173,7 +202,28 @@ def compute(ctx, x) -> Margins:
     tilt = [gv[2] for gv in gs_ss] + [gv[2] for gv in gs_ds]
     g0 = np.zeros(4)
     m.guards(0, 0.0, x, ctx.psi0, p, g0)
+    # the new swing foot right after liftoff: it leaves the ground like
+    # c (t - t_lo)^3; c from a short flow of 1e-3 of the remaining half stride
+    t_lo, span = float(t[i_lo]), float(0.5 * ctx.period - t[i_lo])
+    lift = []
+    integ = m.integrate
+    if integ is not None and span > 0:
+        dt = LIFT_FRACTION * span
+        g_lo = guard(i_lo)[0]
+        o = integ(ys[i_lo].copy(), 0, float(psi[i_lo]), p, t_lo, t_lo + dt, ctx.rtol,
+                  ctx.atol, 1, False, RECORD_STEPS)
+        if o[4] == 0 and o[2] == 0:
+            m.guards(0, t_lo + dt, o[0], float(o[3]), p, g)
+            lift = [(g[0] - g_lo) / dt ** 3]
+    # the trailing leg's force in double support: an interior minimum (a dip
+    # before its final descent to liftoff) reaching 0 would move liftoff earlier
+    dip = _interior_dip([gv[0] for gv in gs_ds])
+    # the swing foot's height from the section to touchdown: a dip to 0 before
+    # its final descent would be an earlier touchdown
+    swing_dip = _interior_dip([gv[0] for i, gv in zip(ss, gs_ss) if i < i_td])
     vals = {
+        "trailing_force_dip": dip,
+        "swing_dip": swing_dip,
         "stance_force_touchdown": g_pre[1],
         "stance_force_min": min(f_ss) if f_ss else g_pre[1],
         "leading_force_touchdown": g_post[1],
@@ -181,6 +231,7 @@ def compute(ctx, x) -> Margins:
         "double_support_time": float(t[i_lo] - t[i_td]),
         "liftoff_before_section": float(0.5 * ctx.period - t[i_lo]),
         "swing_clearance": float(g0[0]),
+        "swing_lift": float(min(lift)) if lift else float("nan"),
         "tilt_margin": float(min(tilt)),
     }
     _ = y_end

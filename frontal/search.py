@@ -378,13 +378,18 @@ class _Branch:
         near = [x[2] for x in hist if x[2]]
         mar = last.margins or {}
         sc = self.scales
-        cand = [(m.value / sc.get(n, 1.0), n) for n, m in mar.items()
-                if m.value / sc.get(n, 1.0) < GRAZING_REL]
-        if not cand:
-            return None
         pointed = set()
         for code in near:
             pointed.update(mg.STATUS_MARGINS.get(code, ()))
+        cand = [(m.value / sc.get(n, 1.0), n) for n, m in mar.items()
+                if m.value / sc.get(n, 1.0) < GRAZING_REL and n not in mg.ONLY_WHEN_POINTED]
+        if not cand:
+            # margins that are only meaningful next to the failure they guard
+            cand = [(m.value / sc.get(n, 1.0), n) for n, m in mar.items()
+                    if n in mg.ONLY_WHEN_POINTED and n in pointed
+                    and m.value / sc.get(n, 1.0) < GRAZING_REL]
+        if not cand:
+            return None
         cand.sort(key=lambda c: (c[1] not in pointed, c[0]))
         name = cand[0][1]
         if name == "stance_force_min" and "stance_force_touchdown" in mar and (
