@@ -48,8 +48,8 @@ from .layout import (P_B, P_D, P_DELTA, P_G, P_I, P_K, P_KD_ST, P_KP_ST, P_M, P_
 from .orbits import map_inputs, section_psi0
 from .params import ModelParams
 
-DEFAULT_STEPS = 1000
-"""Runge-Kutta steps per half stride (truncation error ~ (omega h)^4 < 1e-10 here)."""
+DEFAULT_STEPS = 400
+"""Runge-Kutta steps per half stride (multipliers agree with 3000 steps to ~1e-8)."""
 
 SS, DS = 0, 1
 NZ = 3          # reference state: [l, l_dot, l_sw] (single support) or [l, l_dot, l_2] (double)
