@@ -147,8 +147,19 @@ def _clocks(t, psi, p):
     return ln, lnd, ln2, lnd2
 
 
+NO_TIMING = 1
+"""Ablation flag: touchdown timing does not depend on the tilt (g_x[theta] = 0)."""
+NO_IMPACT_TRANSFER = 2
+"""Ablation flag: the impact kills the tilt rate without moving it into the leg rate."""
+FROZEN_TILT_STIFFNESS = 4
+"""Ablation flag: the tilt stiffness d(theta_ddot)/d(theta) in single support is held at
+``a31`` (its single-support mean along the reference) instead of following the bounce."""
+NO_BOUNCE_COUPLING = 8
+"""Ablation flag: the leg's length and rate do not enter the tilt equation."""
+
+
 @njit(cache=True)
-def _deriv(phase, t, y, psi, p, with_phi, dy, buf):
+def _deriv(phase, t, y, psi, p, with_phi, dy, buf, flags=0, a31=0.0):
     """Reference state and (optionally) the monodromy's rate of change."""
     variant = int(p[P_VARIANT])
     ln, lnd, ln2, lnd2 = _clocks(t, psi, p)
@@ -162,8 +173,17 @@ def _deriv(phase, t, y, psi, p, with_phi, dy, buf):
         _eval(W_ACC_DS, variant, l, ld, l2, ln, lnd, ln2, lnd2, p, buf)
         dy[1] = buf[0]
         dy[2] = ld
-    if with_phi:
+    if not with_phi:
+        for i in range(NZ, dy.size):
+            dy[i] = 0.0
+    else:
         _eval(W_A_SS if phase == SS else W_A_DS, variant, l, ld, l2, ln, lnd, ln2, lnd2, p, buf)
+        if phase == SS:
+            if flags & FROZEN_TILT_STIFFNESS:
+                buf[3 * NX + 1] = a31
+            if flags & NO_BOUNCE_COUPLING:
+                buf[3 * NX + 0] = 0.0
+                buf[3 * NX + 2] = 0.0
         for i in range(NX):
             for j in range(NX):
                 acc = 0.0
@@ -173,7 +193,7 @@ def _deriv(phase, t, y, psi, p, with_phi, dy, buf):
 
 
 @njit(cache=True)
-def _rk4(phase, t, y, h, psi, p, with_phi, out):
+def _rk4(phase, t, y, h, psi, p, with_phi, out, flags=0, a31=0.0):
     n = y.size
     k1 = np.empty(n)
     k2 = np.empty(n)
@@ -181,16 +201,16 @@ def _rk4(phase, t, y, h, psi, p, with_phi, out):
     k4 = np.empty(n)
     tmp = np.empty(n)
     buf = np.empty(NX * NX)
-    _deriv(phase, t, y, psi, p, with_phi, k1, buf)
+    _deriv(phase, t, y, psi, p, with_phi, k1, buf, flags, a31)
     for i in range(n):
         tmp[i] = y[i] + 0.5 * h * k1[i]
-    _deriv(phase, t + 0.5 * h, tmp, psi, p, with_phi, k2, buf)
+    _deriv(phase, t + 0.5 * h, tmp, psi, p, with_phi, k2, buf, flags, a31)
     for i in range(n):
         tmp[i] = y[i] + 0.5 * h * k2[i]
-    _deriv(phase, t + 0.5 * h, tmp, psi, p, with_phi, k3, buf)
+    _deriv(phase, t + 0.5 * h, tmp, psi, p, with_phi, k3, buf, flags, a31)
     for i in range(n):
         tmp[i] = y[i] + h * k3[i]
-    _deriv(phase, t + h, tmp, psi, p, with_phi, k4, buf)
+    _deriv(phase, t + h, tmp, psi, p, with_phi, k4, buf, flags, a31)
     for i in range(n):
         out[i] = y[i] + h * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]) / 6.0
 
@@ -268,7 +288,7 @@ def _saltation(Rx, fm, fp, gx, gdot):
 
 
 @njit(cache=True)
-def half_stride(z0, p, psi0, steps, with_phi):
+def half_stride(z0, p, psi0, steps, with_phi, flags=0, a31=0.0):
     """Reference flow over half a stride from the section and its monodromy.
 
     Parameters
@@ -283,10 +303,15 @@ def half_stride(z0, p, psi0, steps, with_phi):
         Runge-Kutta steps per half stride.
     with_phi : bool
         Also integrate the 5 x 5 monodromy of the linear theory.
+    flags, a31 : int, float
+        Ablations of the linear theory (``NO_TIMING`` | ``NO_IMPACT_TRANSFER`` |
+        ``FROZEN_TILT_STIFFNESS`` | ``NO_BOUNCE_COUPLING``); 0 is the theory itself.
 
     Returns
     -------
-    z1 : ndarray (3,), Phi : ndarray (5, 5), status : int, t_td, t_lo : float
+    z1 : ndarray (3,), Phi : ndarray (5, 5), status : int, t_td, t_lo : float,
+    a31_mean : float
+        The last is the single-support mean of d(theta_ddot)/d(theta) (1/s^2).
     """
     half = 0.5 * p[P_T]
     h = half / steps
@@ -301,6 +326,9 @@ def half_stride(z0, p, psi0, steps, with_phi):
     fp = np.empty(NX)
     gx = np.empty(NX)
     Rx = np.empty(NX * NX)
+    buf25 = np.empty(NX * NX)
+    a_int = 0.0
+    t_int = 0.0
     phase = SS
     psi = psi0
     t = 0.0
@@ -316,7 +344,7 @@ def half_stride(z0, p, psi0, steps, with_phi):
         status = st.FLIGHT
     while status == st.OK and t < half * (1.0 - 1e-14):
         hh = min(h, half - t)
-        _rk4(phase, t, y, hh, psi, p, with_phi, ynew)
+        _rk4(phase, t, y, hh, psi, p, with_phi, ynew, flags, a31)
         _guards(phase, t + hh, ynew, psi, p, g1)
         _guards(phase, t, y, psi, p, g0)
         # first guard to fire within the step
@@ -327,11 +355,18 @@ def half_stride(z0, p, psi0, steps, with_phi):
                 s = _locate(phase, t, y, hh, psi, p, with_phi, k)
                 if kfire < 0 or s < sfire:
                     kfire, sfire = k, s
+        if kfire >= 0:
+            _rk4(phase, t, y, sfire, psi, p, with_phi, ynew, flags, a31)
+        if phase == SS and with_phi:  # trapezoidal single-support mean of the tilt stiffness
+            _full(SS, t, y, psi, p, W_A_SS, buf25)
+            a0 = buf25[3 * NX + 1]
+            _full(SS, t + sfire, ynew, psi, p, W_A_SS, buf25)
+            a_int += 0.5 * (a0 + buf25[3 * NX + 1]) * sfire
+            t_int += sfire
         if kfire < 0:
             t += hh
             y[:] = ynew
             continue
-        _rk4(phase, t, y, sfire, psi, p, with_phi, ynew)
         t += sfire
         y[:] = ynew
         if phase == SS:
@@ -351,6 +386,10 @@ def half_stride(z0, p, psi0, steps, with_phi):
                 _full(DS, t, y, psi, p, W_F_DS, fp)
                 _full(SS, t, y, psi, p, W_G_TD, gx)
                 _full(SS, t, y, psi, p, W_R_TD, Rx)
+                if flags & NO_TIMING:
+                    gx[1] = 0.0
+                if flags & NO_IMPACT_TRANSFER:
+                    Rx[2 * NX + 3] = 0.0
                 gdot = 0.0
                 for j in range(NX):
                     gdot += gx[j] * fm[j]
@@ -390,13 +429,16 @@ def half_stride(z0, p, psi0, steps, with_phi):
             status = st.NO_TOUCHDOWN
         elif n_lo == 0:
             status = st.NO_LIFTOFF
-    return y[:NZ].copy(), y[NZ:].reshape(NX, NX).copy(), status, t_td, t_lo
+    a_mean = a_int / t_int if t_int > 0.0 else np.nan
+    return y[:NZ].copy(), y[NZ:].reshape(NX, NX).copy(), status, t_td, t_lo, a_mean
 
 
 # --------------------------------------------------------------------------
 # Python interface
 # --------------------------------------------------------------------------
 SIMPLE_MODELS = ("fixed_hip", "fixed_ankle")
+ABLATIONS = {"timing": NO_TIMING, "impact": NO_IMPACT_TRANSFER,
+             "modulation": FROZEN_TILT_STIFFNESS, "coupling": NO_BOUNCE_COUPLING}
 
 
 def _inputs(params, model, omega, control):
@@ -498,7 +540,7 @@ def upright_gait(params: ModelParams, omega: float, model="fixed_hip", guess=Non
     psi0 = section_psi0(params)
 
     def P(z):
-        z1, _, s, _, _ = half_stride(np.asarray(z, float), p, psi0, steps, False)
+        z1, _, s, _, _, _ = half_stride(np.asarray(z, float), p, psi0, steps, False)
         return z1, s
 
     if guess is None:
@@ -545,7 +587,7 @@ def upright_gait(params: ModelParams, omega: float, model="fixed_hip", guess=Non
 
 
 def linear_multipliers(params: ModelParams, model="fixed_hip", omega: float = 20.0,
-                       guess=None, steps=DEFAULT_STEPS, control=None) -> LinearResult:
+                       guess=None, steps=DEFAULT_STEPS, control=None, ablate=()) -> LinearResult:
     """Floquet multipliers of the linear lateral theory at stride frequency ``omega``.
 
     Parameters
@@ -560,24 +602,41 @@ def linear_multipliers(params: ModelParams, model="fixed_hip", omega: float = 20
         Runge-Kutta steps per half stride (>= 50).
     control : dict, optional
         Stance PD gains as for :func:`frontal.periodic_orbit` (``{"kp": ...}``).
+    ablate : iterable of str
+        Terms to remove from the theory, to see what each does: ``"timing"``
+        (touchdown timing independent of the tilt), ``"impact"`` (no transfer of
+        tilt rate into leg rate at the impact), ``"modulation"`` (the tilt
+        stiffness held at its single-support mean instead of following the
+        bounce: no parametric excitation), ``"coupling"`` (leg length and rate
+        do not enter the tilt equation).
 
     Returns
     -------
     LinearResult
     """
     steps = _check_steps(steps)
+    unknown = set(ablate) - set(ABLATIONS)
+    if unknown:
+        raise ValueError(f"ablate must be a subset of {sorted(ABLATIONS)}, got {sorted(unknown)}")
+    flags = 0
+    for a in ablate:
+        flags |= ABLATIONS[a]
     m, omega, p = _inputs(params, model, omega, control)
     z, status, res = upright_gait(params, omega, m.name, guess, steps, control=control)
     if status != st.OK:
         return LinearResult(m.name, omega, params, z, None, np.array([]), status, residual=res)
-    _, Phi, s, t_td, t_lo = half_stride(z, p, section_psi0(params), steps, True)
+    psi0 = section_psi0(params)
+    _, Phi, s, t_td, t_lo, a_mean = half_stride(z, p, psi0, steps, True, 0, 0.0)
+    if s == st.OK and flags:
+        _, Phi, s, t_td, t_lo, _ = half_stride(z, p, psi0, steps, True, flags, a_mean)
     if s != st.OK:
         return LinearResult(m.name, omega, params, z, None, np.array([]), s, residual=res)
     mu = np.linalg.eigvals(Phi)
     mu = mu[np.argsort(-np.abs(mu))]
     dur = {"touchdown": float(t_td), "liftoff": float(t_lo),
            "double_support": float(t_lo - t_td),
-           "single_support": float(0.5 * p[P_T] - (t_lo - t_td))}
+           "single_support": float(0.5 * p[P_T] - (t_lo - t_td)),
+           "tilt_stiffness": float(a_mean)}
     return LinearResult(m.name, omega, params, z, Phi, mu, st.OK, dur, res)
 
 
@@ -624,14 +683,14 @@ class LinearMinFrequency:
 
 def linear_min_stride_frequency(params: ModelParams, model="fixed_hip", omega_max=None,
                                 omega_min=None, step=None, resolution=0.01,
-                                steps=DEFAULT_STEPS, control=None) -> LinearMinFrequency:
+                                steps=DEFAULT_STEPS, control=None, ablate=()) -> LinearMinFrequency:
     """omega_s,min of the linear theory: lower edge of its lowest stable band.
 
     The scan runs down from ``omega_max`` (default 2.5 (omega_n + omega_p),
     as :func:`frontal.min_stride_frequency`) to ``omega_min`` (default
     0.2 omega_max) in steps of ``step`` (default omega_max / 60), each upright
     gait warm-started from the previous one; every change of stability is
-    bisected to ``resolution`` rad/s.
+    bisected to ``resolution`` rad/s. ``ablate`` as for :func:`linear_multipliers`.
     """
     from .search import default_omega_max
 
@@ -645,9 +704,11 @@ def linear_min_stride_frequency(params: ModelParams, model="fixed_hip", omega_ma
     rows = []
 
     def solve(om, guess):
-        r = linear_multipliers(params, model, om, guess=guess, steps=steps, control=control)
+        r = linear_multipliers(params, model, om, guess=guess, steps=steps, control=control,
+                               ablate=ablate)
         if not r.exists and guess is not None:
-            r = linear_multipliers(params, model, om, steps=steps, control=control)
+            r = linear_multipliers(params, model, om, steps=steps, control=control,
+                                   ablate=ablate)
         rows.append(r.to_dict())
         return r
 
@@ -741,3 +802,71 @@ def nonlinear_multipliers_on_grid(params, model, omegas, control=None) -> pd.Dat
             guess, J = r.state, r.jacobian
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+def vertical_multipliers(params: ModelParams, omega: float, guess=None, steps=DEFAULT_STEPS):
+    """Multipliers of the upright bouncing gait alone (3 x 3 map of [l, l_dot, l_sw]).
+
+    The tilt is held at zero, so these are the bounce's own multipliers, the
+    same for both simple models. Returns ``(mu, z)``, ``mu`` empty when the
+    upright gait does not exist.
+    """
+    steps = _check_steps(steps)
+    _, omega, p = _inputs(params, "fixed_hip", omega, None)
+    z, s, _ = upright_gait(params, omega, "fixed_hip", guess, steps)
+    if s != st.OK:
+        return np.array([]), z
+    psi0 = section_psi0(params)
+    J = np.empty((NZ, NZ))
+    for j in range(NZ):
+        e = np.zeros(NZ)
+        e[j] = 1e-6
+        a, sa = half_stride(z + e, p, psi0, steps, False)[:3:2]
+        b, sb = half_stride(z - e, p, psi0, steps, False)[:3:2]
+        if sa or sb:
+            return np.array([]), z
+        J[:, j] = (a - b) / 2e-6
+    mu = np.linalg.eigvals(J)
+    return mu[np.argsort(-np.abs(mu))], z
+
+
+def _pair_is_real(mu) -> bool:
+    return len(mu) >= 2 and abs(mu[0].imag) < 1e-9 and abs(mu[1].imag) < 1e-9
+
+
+def bounce_resonance(params: ModelParams, omega_max=None, omega_min=None, step=0.25,
+                     resolution=0.01, steps=DEFAULT_STEPS) -> float:
+    """Stride frequency (rad/s) at which the bounce's complex multiplier pair meets the
+    negative real axis, scanning down from ``omega_max`` (default 2 (omega_n + omega_p)).
+
+    There the bounce turns through half a cycle per step: a half-stride
+    perturbation of the bounce comes back with its sign reversed (the 1:2
+    resonance of the bounce with the step clock). ``nan`` if not met above
+    ``omega_min`` (default 0.5 omega_n).
+    """
+    hi = 2.0 * (params.natural_frequency + params.pendulum_frequency) if omega_max is None \
+        else float(omega_max)
+    lo = 0.5 * params.natural_frequency if omega_min is None else float(omega_min)
+    om, z = hi, None
+    prev = None
+    while om >= lo:
+        mu, z1 = vertical_multipliers(params, om, z, steps)
+        if len(mu) == 0:
+            return math.nan
+        z = z1
+        if _pair_is_real(mu) and mu[0].real < 0:
+            if prev is None:
+                return math.nan  # already real at the top of the scan
+            a, b = om, prev  # real at a, complex at b
+            za = z
+            while b - a > resolution:
+                mid = 0.5 * (a + b)
+                mu_m, zm = vertical_multipliers(params, mid, za, steps)
+                if len(mu_m) and _pair_is_real(mu_m) and mu_m[0].real < 0:
+                    a, za = mid, zm
+                else:
+                    b = mid
+            return 0.5 * (a + b)
+        prev = om
+        om -= step
+    return math.nan
