@@ -143,3 +143,27 @@ def test_bad_input_names_the_parameter():
         L.linear_multipliers(BENCHMARK, "fixed_hip", -1.0)
     with pytest.raises(ValueError, match="resolution"):
         L.linear_min_stride_frequency(BENCHMARK, "fixed_hip", resolution=0)
+
+
+def test_bounce_resonance_is_where_the_pair_meets_the_negative_axis():
+    wb = L.bounce_resonance(BENCHMARK, step=0.5)
+    above, _ = L.vertical_multipliers(BENCHMARK, wb + 0.05)
+    below, _ = L.vertical_multipliers(BENCHMARK, wb - 0.05)
+    assert abs(above[0].imag) > 1e-3                       # complex pair above
+    assert abs(below[0].imag) < 1e-9 and below[0].real < 0 and below[1].real < 0
+    # the bounce is the tilt-free hopper: it does not depend on the hip width
+    assert L.bounce_resonance(BENCHMARK.replace(hip_width=0.3), step=0.5) == pytest.approx(wb, abs=0.02)
+
+
+def test_ablations_change_what_they_should():
+    """At 20 rad/s the fixed-ankle cycle is stable in the theory; removing the timing or the
+    coupling term destabilises it, freezing the tilt stiffness barely matters."""
+    full = L.linear_multipliers(BENCHMARK, "fixed_ankle", 20.0)
+    assert full.stable
+    for term in ("timing", "coupling"):
+        assert not L.linear_multipliers(BENCHMARK, "fixed_ankle", 20.0, ablate=(term,)).stable
+    frozen = L.linear_multipliers(BENCHMARK, "fixed_ankle", 20.0, ablate=("modulation",))
+    assert abs(frozen.max_multiplier - full.max_multiplier) < 0.02
+    assert frozen.durations["tilt_stiffness"] > 0  # inverted pendulum: destabilising stiffness
+    with pytest.raises(ValueError, match="ablate"):
+        L.linear_multipliers(BENCHMARK, "fixed_ankle", 20.0, ablate=("gravity",))
