@@ -13,7 +13,7 @@ reference is one motion for both. The lateral theory is the first-order
 * touchdown: guard = swing-foot height, whose tilt derivative (-2 rho for the
   fixed hip, +2 rho for the fixed ankle) makes touchdown timing depend on the
   tilt; the plastic impact kills theta_dot and moves (M12/M11) theta_dot into
-  l_dot (MODEL_NOTES "Contact");
+  l_dot (the plastic impact of chapter *Models*);
 * liftoff: guard = trailing-leg force; then the mirror (x -> -x, legs swap).
 
 The jumps enter through saltation matrices built from these pieces
