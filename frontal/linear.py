@@ -678,7 +678,7 @@ class LinearMinFrequency:
         return {"model": self.model, "omega_lin": self.omega,
                 "omega_lin_first_band": self.first_band_edge, "crossing_lin": self.crossing,
                 "reason_lin": self.reason, "n_bands_lin": len(self.bands),
-                "upper_edge_lin": self.bands[-1][1] if self.bands else math.nan}
+                "first_band_top_lin": self.bands[0][1] if self.bands else math.nan}
 
 
 def linear_min_stride_frequency(params: ModelParams, model="fixed_hip", omega_max=None,
@@ -748,7 +748,7 @@ def linear_min_stride_frequency(params: ModelParams, model="fixed_hip", omega_ma
         edges.append((pts[-1], None))
     scan = pd.DataFrame(rows).sort_values("omega", ascending=False, ignore_index=True)
     if not bands:
-        return LinearMinFrequency(m_name(model), params, math.nan, math.nan, "none",
+        return LinearMinFrequency(_model_name(model), params, math.nan, math.nan, "none",
                                   "no stable band", [], scan)
     s, o = edges[-1]
     if o is None:
@@ -757,11 +757,11 @@ def linear_min_stride_frequency(params: ModelParams, model="fixed_hip", omega_ma
         crossing, reason = o.crossing, "ok"
     else:
         crossing, reason = "lost", st.SHORT.get(o.status, str(o.status))
-    return LinearMinFrequency(m_name(model), params, bands[-1][0], bands[0][0], crossing,
+    return LinearMinFrequency(_model_name(model), params, bands[-1][0], bands[0][0], crossing,
                               reason, bands, scan, s)
 
 
-def m_name(model) -> str:
+def _model_name(model) -> str:
     from .models import get_model
 
     return get_model(model).name
