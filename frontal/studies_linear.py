@@ -153,8 +153,11 @@ def cohort(frame: pd.DataFrame, executor=None) -> pd.DataFrame:
     """Linear omega_s,min of every model of a random-cohort table (chapter 7's).
 
     ``frame`` is :func:`frontal.studies.random_study`'s table; its
-    ``omega_min`` is the nonlinear value. Returns one row per (model, index)
-    with both, their difference and the linear band structure.
+    ``omega_min`` is the nonlinear value (lowest band) and
+    ``omega_min_first_band``, where present, the first band's. Returns one row
+    per (model, index) with both, the differences lowest-to-lowest
+    (``difference``) and first-to-first (``difference_first_band``), and the
+    linear band structure.
     """
     from .sweep import map_points
 
@@ -166,6 +169,8 @@ def cohort(frame: pd.DataFrame, executor=None) -> pd.DataFrame:
         keep.append({"model": rec["model"], "index": rec["index"], "omega_n": rec["omega_n"],
                      "omega_p": rec["omega_p"], "omega_pred": rec["omega_pred"],
                      "omega_nl": rec["omega_min"], "crossing_nl": rec["crossing"],
+                     # the first band met on the way down (engines that report it)
+                     "omega_nl_first_band": rec.get("omega_min_first_band", rec["omega_min"]),
                      "hip_width": rec["hip_width"], "leg_length": rec["leg_length"],
                      "mass": rec["mass"], "stiffness": rec["stiffness"]})
     out = map_points(_cohort_row, items, executor=executor, progress=False,
@@ -175,7 +180,7 @@ def cohort(frame: pd.DataFrame, executor=None) -> pd.DataFrame:
     bounce = df[df.model == "fixed_hip"].set_index("index").omega_bounce
     df["omega_bounce"] = df["index"].map(bounce)
     df["difference"] = df.omega_lin - df.omega_nl
-    df["difference_first_band"] = df.omega_lin_first_band - df.omega_nl
+    df["difference_first_band"] = df.omega_lin_first_band - df.omega_nl_first_band
     return df
 
 
