@@ -783,27 +783,6 @@ def sway_amplitude(orbit) -> float:
     return abs(float(y[1]))
 
 
-def nonlinear_multipliers_on_grid(params, model, omegas, control=None) -> pd.DataFrame:
-    """Nonlinear multipliers along ``omegas`` (descending continuation, warm-started)."""
-    from .orbits import periodic_orbit
-
-    rows, guess, J = [], None, None
-    for om in omegas:
-        r = periodic_orbit(params, model, om, guess=guess, control=control, _jacobian=J)
-        if not r.exists and guess is not None:
-            r = periodic_orbit(params, model, om, control=control)
-        row = {"omega": om, "status": r.status, "stable": r.stable,
-               "max_multiplier": r.max_multiplier, "dominant": r.crossing if r.exists else "none"}
-        if r.exists:
-            mu = r.multipliers
-            row.update({f"mu{i}": complex(mu[i]) for i in range(min(3, len(mu)))})
-            row["sway"] = sway_amplitude(r)
-            row["theta_section"] = float(r.state[1])
-            guess, J = r.state, r.jacobian
-        rows.append(row)
-    return pd.DataFrame(rows)
-
-
 def vertical_multipliers(params: ModelParams, omega: float, guess=None, steps=DEFAULT_STEPS):
     """Multipliers of the upright bouncing gait alone (3 x 3 map of [l, l_dot, l_sw]).
 

@@ -6,8 +6,7 @@ import pytest
 
 from frontal import BENCHMARK, periodic_orbit
 from frontal import linear as L
-from frontal.layout import pack
-from frontal.models import get_model, rigid
+from frontal.models import rigid
 from frontal.orbits import map_inputs
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -60,9 +59,8 @@ def test_symbolic_jacobians_equal_finite_differences_of_the_engine(model, contro
             return dy
 
         np.testing.assert_allclose(buf5, f(y), rtol=1e-12, atol=1e-12)
-        cols = [phase == 0 and True or j != 3 for j in range(5)]  # DS has no tilt rate
         for j in range(5):
-            if not cols[j]:
+            if phase == 1 and j == 3:  # double support has no tilt rate
                 continue
             e = np.zeros(5)
             e[j] = 1e-6
