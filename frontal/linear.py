@@ -818,10 +818,11 @@ def bounce_resonance(params: ModelParams, omega_max=None, omega_min=None, step=0
     """Stride frequency (rad/s) at which the bounce's complex multiplier pair meets the
     negative real axis, scanning down from ``omega_max`` (default 2 (omega_n + omega_p)).
 
-    There the bounce turns through half a cycle per step: a half-stride
-    perturbation of the bounce comes back with its sign reversed (the 1:2
-    resonance of the bounce with the step clock). ``nan`` if not met above
-    ``omega_min`` (default 0.5 omega_n).
+    There the bounce turns through half a cycle per step and a half-stride
+    perturbation of it comes back with its sign reversed: the upper boundary of
+    the principal parametric-resonance tongue of the bounce, whose stiffness
+    alternates between k (single support) and 2k (double support) once per
+    step. ``nan`` if not met above ``omega_min`` (default 0.5 omega_n).
     """
     hi = 2.0 * (params.natural_frequency + params.pendulum_frequency) if omega_max is None \
         else float(omega_max)
