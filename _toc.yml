@@ -15,3 +15,4 @@ chapters:
 - file: book/12_stability_maps
 - file: book/13_design
 - file: book/14_edges
+- file: book/16_linear_theory
