@@ -105,7 +105,77 @@ def ledger(quick: bool = False, directory=None) -> pd.DataFrame:
             rows.append({"id": cid, "section": section, "claim": text, "paper": paper,
                          "ours": "—", "difference": "—", "verdict": "not yet computed",
                          "criterion": "", "chapter": ""})
-    return pd.DataFrame(rows)
+    return _join_why(pd.DataFrame(rows), quick, directory)
+
+
+# ---------------------------------------------------------------------------
+# the "why" column: a generated mechanism for each "not" / "partly" verdict
+# ---------------------------------------------------------------------------
+WHY_COLUMNS = ["id", "verdict", "why", "section", "chapter"]
+WHY_CHAPTER = "15_disagreements"
+"""The chapter whose sections show the mechanisms with numbers."""
+
+
+def _why_path(quick=False, directory=None):
+    return data_dir(directory) / ("claims_why.quick.csv" if quick else "claims_why.csv")
+
+
+def load_why(quick=False, directory=None) -> pd.DataFrame:
+    """The recorded "why" rows (possibly empty)."""
+    try:
+        return pd.read_csv(_why_path(quick, directory), dtype=str, keep_default_na=False)
+    except FileNotFoundError:
+        return pd.DataFrame(columns=WHY_COLUMNS)
+
+
+def record_why(rows, quick: bool = False, directory=None, chapter: str = WHY_CHAPTER) -> pd.DataFrame:
+    """Write the "why" table (one row per claim id: ``id``, ``verdict``, ``why``, ``section``).
+
+    The table is generated whole from the current ledger, so it replaces the
+    previous one. ``verdict`` is the verdict the sentence explains; ``section``
+    is the label of the section of ``chapter`` that shows the numbers.
+    """
+    new = pd.DataFrame(list(rows), columns=[c for c in WHY_COLUMNS if c != "chapter"])
+    bad = set(new["id"]) - set(CLAIM_IDS)
+    if bad:
+        raise ValueError(f"unknown claim id(s) {sorted(bad)}")
+    if new["id"].duplicated().any():
+        raise ValueError(f"duplicate claim id(s) {sorted(set(new.id[new.id.duplicated()]))}")
+    if (new["why"].astype(str).str.strip() == "").any():
+        raise ValueError("every why row needs a sentence")
+    new["chapter"] = chapter
+    new["_o"] = new["id"].map({c: i for i, c in enumerate(CLAIM_IDS)})
+    new = new.sort_values("_o").drop(columns="_o")
+    buf = io.StringIO()
+    new[WHY_COLUMNS].astype(str).to_csv(buf, index=False)
+    _atomic_write_bytes(_why_path(quick, directory), buf.getvalue().encode())
+    return new[WHY_COLUMNS]
+
+
+def why_link(row) -> str:
+    """Relative URL of the section that shows a why row's numbers (pages of ``book/``)."""
+    return f"{row['chapter']}.html#{row['section']}" if row["section"] else ""
+
+
+def why_table(quick: bool = False, directory=None) -> pd.DataFrame:
+    """The why rows with a ``link`` column and ``current`` (False when the ledger's verdict
+    has changed since the sentence was generated)."""
+    w = load_why(quick, directory)
+    led = load(quick, directory).set_index("id")
+    w["link"] = [why_link(r) for r in w.to_dict("records")] if len(w) else []
+    w["current"] = [led.verdict.get(r.id, "") == r.verdict for r in w.itertuples()]
+    return w
+
+
+def _join_why(df: pd.DataFrame, quick, directory) -> pd.DataFrame:
+    """Add the ``why`` and ``why_link`` columns to the ledger (empty where there is none)."""
+    w = why_table(quick, directory)
+    w = w[w.current] if len(w) else w
+    why = dict(zip(w.id, w.why)) if len(w) else {}
+    link = dict(zip(w.id, w.link)) if len(w) else {}
+    df["why"] = [why.get(i, "") for i in df["id"]]
+    df["why_link"] = [link.get(i, "") for i in df["id"]]
+    return df
 
 
 def styled(df: pd.DataFrame):

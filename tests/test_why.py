@@ -1,0 +1,157 @@
+"""Mechanisms behind the ledger's disagreements (frontal.studies_why) and the why column."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from frontal import BENCHMARK, GRAVITY, claims
+from frontal import studies_why as W
+
+
+# ---------------------------------------------------------------- torque balance
+@pytest.mark.parametrize("model", ["fixed_hip", "fixed_ankle"])
+def test_upright_gravity_torque_is_m_g_rho(model):
+    # the body's mass sits rho to the side of the stance joint in both models
+    p = BENCHMARK
+    tau = W.gravity_torque(p, model, 0.0)
+    assert abs(abs(tau) - p.mass * GRAVITY * p.rho) < 1e-3 * p.mass * GRAVITY * p.rho
+
+
+def test_toppling_stiffness_from_the_lagrangian():
+    p = BENCHMARK.replace(torso_offset=0.25)
+    fh = W.torque_balance(p, "fixed_hip", 150.0)
+    fa = W.torque_balance(p, "fixed_ankle", 300.0)
+    mg = p.mass * GRAVITY
+    assert fh["toppling_stiffness"] == pytest.approx(mg * (p.equilibrium_length + 0.25), rel=1e-4)
+    assert fa["toppling_stiffness"] == pytest.approx(mg * 0.25, rel=1e-4)
+
+
+def test_static_tilt_balances_gravity_and_hold_gain_holds():
+    p = BENCHMARK
+    tb = W.torque_balance(p, "fixed_ankle", 300.0)
+    a = tb["static_tilt"]
+    assert 0 < a < math.radians(60)
+    # K_P a equals the gravity torque towards the swing side at that tilt
+    assert 300.0 * a == pytest.approx(-W.gravity_torque(p, "fixed_ankle", -a), rel=1e-6)
+    strong = W.torque_balance(p, "fixed_ankle", 1.01 * tb["kp_hold"])
+    assert strong["static_tilt"] <= tb["tilt_tol"]
+    # the fixed-hip ankle PD of the paper is weaker than the toppling stiffness: no static stance
+    assert math.isnan(W.torque_balance(p, "fixed_hip", 150.0)["static_tilt"])
+    with pytest.raises(ValueError, match="kp"):
+        W.torque_balance(p, "fixed_hip", -1.0)
+
+
+def test_hip_pd_that_holds_stance_lowers_fixed_ankle_frequency():
+    # a stance-hip PD too weak to hold single-leg stance barely moves omega_s,min;
+    # one that holds it within 5 degrees lowers it by more than a quarter
+    from frontal import min_stride_frequency
+
+    p = BENCHMARK
+    tb = W.torque_balance(p, "fixed_ankle", 300.0)
+    passive = min_stride_frequency(p, "fixed_ankle").omega
+    weak = min_stride_frequency(p, "fixed_ankle", control={"kp": 300.0}).omega
+    strong = min_stride_frequency(p, "fixed_ankle", control={"kp": 1.5 * tb["kp_hold"]},
+                                  omega_min=1.0).omega
+    assert abs(weak / passive - 1) < 0.05
+    assert strong < 0.75 * passive
+
+
+# ---------------------------------------------------------------- eq. 5 decomposition
+def _cohort(n, seed, s=1.3, i=0.1, noise=0.0):
+    rng = np.random.default_rng(seed)
+    wn = rng.uniform(8, 20, n)
+    wp = rng.uniform(2.8, 3.8, n)
+    y = s * wn + i * wp + noise * rng.standard_normal(n)
+    k_hat = (wn / wp) ** 2
+    return pd.DataFrame({"model": "fixed_hip", "omega_n": wn, "omega_p": wp, "k_hat": k_hat,
+                         "omega_min": y, "omega_hat": y / wp, "omega_pred": wn + wp,
+                         "index": range(n)})
+
+
+def test_eq5_decomposition_recovers_known_coefficients():
+    d = W.eq5_decomposition(_cohort(40, 1), _cohort(10, 2))
+    assert d["s"] == pytest.approx(1.3, abs=1e-9)
+    assert d["i"] == pytest.approx(0.1, abs=1e-8)
+    per = d["per_model"]
+    # eq. 5's error is exactly the slope part plus the omega_p part when the fit is exact
+    assert np.allclose(per.slope_part + per.omega_p_part, per.eq5_error, atol=1e-8)
+    assert np.allclose(per.residual_part, 0, atol=1e-8)
+    assert d["slope_part_mean"] < 0 < d["omega_p_part_mean"]
+
+
+def test_refit_prediction_interval_covers_fresh_models():
+    d = W.eq5_decomposition(_cohort(60, 3, noise=0.2), _cohort(30, 4, noise=0.2))
+    # a 95 % prediction interval of a correct model covers most fresh points
+    assert d["inside_pi"] >= 24
+    assert d["pi_halfwidth"] > 0
+
+
+# ---------------------------------------------------------------- helpers
+def test_residual_normalisation():
+    assert W.residual("C4_narrow", 4.5) == pytest.approx(1.0)   # factor 1.5 above 3 %
+    assert W.residual("C4_narrow", 2.0) == pytest.approx(-1.0)  # factor 1.5 below
+    assert W.residual("C14", 0.02) == pytest.approx(2.0)        # 2 % against 1 %
+    assert W.residual("C17", -85.0) == 0.0
+    assert W.residual("C8_11", float("nan")) == W.MISSING_RESIDUAL
+
+
+def test_gain_for_change_interpolates_in_log_gain():
+    g = pd.DataFrame({"model": "m", "factor": [0.0, 1.0, 4.0, 16.0],
+                      "omega_min": [10.0, 9.9, 9.0, 5.0]})
+    f = W.gain_for_change(g, "m", -10.0)
+    assert f == pytest.approx(4.0)
+    f30 = W.gain_for_change(g, "m", -30.0)
+    assert 4.0 < f30 < 16.0
+    assert math.isnan(W.gain_for_change(g, "m", -85.0))
+
+
+def test_power_law_of_width_pairs():
+    ratio = np.array([1.05, 1.1, 1.2, 1.4])
+    pairs = pd.DataFrame({"omega_n": 11.0, "ratio": ratio, "rise_pct": 0.3 * (ratio - 1) ** -0.8})
+    A, a = W.power_law(pairs, 11.0)
+    assert a == pytest.approx(-0.8) and A == pytest.approx(0.3)
+    assert W.rise_at_ratio(pairs, 11.0, 1.3) == pytest.approx(0.3 * 0.3 ** -0.8)
+    assert math.isnan(W.rise_at_ratio(pairs, 11.0, 0.9))
+
+
+def test_edge_kind_from_old_and_new_tables():
+    old = pd.DataFrame({"crossing": ["flip", "complex", "lost", "flip"],
+                        "omega_min": [1.0, 2.0, 3.0, np.nan]})
+    assert list(W.edge_kind(old)) == ["flip", "torus", "lost", "none found"]
+    new = old.assign(edge_kind=["flip", "torus", "grazing", "flip"])
+    assert list(W.edge_kind(new)) == ["flip", "torus", "grazing", "none found"]
+    assert W.kinds_text(["flip", "grazing", "flip"]) == "flip ×2, grazing ×1"
+
+
+# ---------------------------------------------------------------- the why column
+def test_why_rows_cover_every_not_and_partly_verdict():
+    led = pd.DataFrame({"id": ["C1", "C4", "C17", "C7"],
+                        "verdict": ["reproduced", "not", "partly", "not yet computed"]})
+    rows = W.why_rows(led, {"C4": ("because", "width")})
+    assert [r["id"] for r in rows] == ["C4", "C17"]
+    assert rows[0]["section"] == W.SECTIONS["width"]
+    assert rows[1]["why"]  # a sentence even without a computed mechanism
+
+
+def test_why_column_joins_the_ledger(tmp_path):
+    claims.record([claims.row("C4", "x", "y", "not", "z"),
+                   claims.row("C1", "x", "y", "reproduced", "z")], "05_hip_width",
+                  directory=tmp_path)
+    claims.record_why([{"id": "C4", "verdict": "not", "why": "threshold too high",
+                        "section": "why-width"}], directory=tmp_path)
+    led = claims.ledger(directory=tmp_path).set_index("id")
+    assert led.loc["C4", "why"] == "threshold too high"
+    assert led.loc["C4", "why_link"] == "15_disagreements.html#why-width"
+    assert led.loc["C1", "why"] == ""
+    # a sentence written for an older verdict is not shown
+    claims.record([claims.row("C4", "x", "y", "partly", "z")], "05_hip_width", directory=tmp_path)
+    assert claims.ledger(directory=tmp_path).set_index("id").loc["C4", "why"] == ""
+    with pytest.raises(ValueError, match="unknown claim"):
+        claims.record_why([{"id": "C99", "verdict": "not", "why": "w", "section": "s"}],
+                          directory=tmp_path)
+    with pytest.raises(ValueError, match="sentence"):
+        claims.record_why([{"id": "C4", "verdict": "not", "why": " ", "section": "s"}],
+                          directory=tmp_path)
