@@ -14,3 +14,4 @@ chapters:
 - file: book/11_active
 - file: book/12_stability_maps
 - file: book/13_design
+- file: book/15_disagreements

@@ -178,6 +178,15 @@ def _join_why(df: pd.DataFrame, quick, directory) -> pd.DataFrame:
     return df
 
 
+def why_linked(df: pd.DataFrame) -> pd.DataFrame:
+    """The ledger with its ``why`` sentences as HTML links to their evidence (for display)."""
+    df = df.copy()
+    if "why" in df and "why_link" in df:
+        df["why"] = [f'<a href="{u}">{w}</a>' if w and u else w
+                     for w, u in zip(df["why"], df["why_link"])]
+    return df
+
+
 def styled(df: pd.DataFrame):
     """The ledger as a pandas Styler with the verdict coloured."""
     colors = {"reproduced": "#d8f0d8", "partly": "#fff3c4", "not": "#f8d0d0",

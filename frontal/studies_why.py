@@ -365,8 +365,9 @@ the first band met from above (the earlier rule)."""
 
 MISSING_RESIDUAL = 3.0
 """Normalised residual given to a claim number that cannot be computed under a
-convention (no stable cycle where the claim needs one): beyond the edge of
-"partly" for every criterion below."""
+convention (no stable cycle where the claim needs one), and the cap on every
+residual: a number more than 3 tolerances off counts as much as a missing one,
+so that no single far-off number dominates the least-squares fit."""
 
 FEATURES = [
     # id, claim, paper's value, scale kind, scale, description
@@ -406,14 +407,19 @@ def residual(feature: str, value: float) -> float:
         r = math.log(v / paper) / math.log(scale)
     else:
         r = (value - paper) / scale
-    return float(np.clip(r, -10 * MISSING_RESIDUAL, 10 * MISSING_RESIDUAL))
+    return float(np.clip(r, -MISSING_RESIDUAL, MISSING_RESIDUAL))
 
 
-def _fresh_models(n=C13_FRESH):
+FRESH_COHORT = {"full": 10, "quick": 3}
+"""Size of the fresh cohort (seed 2) in full and quick runs, as chapter 8 draws it."""
+
+
+def _fresh_models(n=C13_FRESH, quick=False):
     """The first ``n`` fixed-hip models of the fresh cohort (seed 2), as drawn in chapter 8."""
     from .studies import random_study
 
-    df = random_study(n_models=10, seed=2, recompute=False, quick=False).frame
+    size = FRESH_COHORT["quick" if quick else "full"]
+    df = random_study(n_models=size, seed=2, recompute=False, quick=quick).frame
     g = df[df.model == "fixed_hip"].sort_values("index").head(n)
     return [ModelParams.from_dict({k: r[k] for k in ModelParams.__dataclass_fields__})
             for r in g.to_dict("records")]
@@ -578,7 +584,7 @@ def inverse_study(recompute=False, quick=False, executor=None, top=3):
          "top": top, "threshold_resolution": thr_res, "fresh": C13_FRESH}
 
     def compute():
-        fresh = _fresh_models() if not quick else _fresh_models(1)
+        fresh = _fresh_models(C13_FRESH if not quick else 1, quick=quick)
         fresh_pred = [predict.min_stride_frequency(q) for q in fresh]
         s1 = _sets_stage1(quick)
         res = _evaluate(s1, fresh, executor, not quick, thr_res)
@@ -635,26 +641,34 @@ def inverse_summary(df: pd.DataFrame) -> dict:
     one-at-a-time change, which claims it improves and which it worsens).
     """
     df = df.copy()
+    df["residual"] = [residual(f, v) for f, v in zip(df.feature, df.value)]
     df["r2"] = df.residual ** 2
     combo = ["set", "rule", "leg_mass_offset"]
     tot = df.groupby(combo).r2.sum().rename("ssr").reset_index()
-    per = df.groupby(combo + ["claim"]).r2.sum().rename("claim_ssr").reset_index()
-    j = tot.loc[tot.ssr.idxmin()]
+    # ties (e.g. both rules give the same band) go to the baseline's options
+    tot["_pref"] = (tot.rule != "lowest").astype(int) + (~np.isclose(tot.leg_mass_offset, 0.3))
+    tot = tot.sort_values(["ssr", "_pref"], kind="stable").reset_index(drop=True)
+    per = df.groupby(combo + ["claim"]).agg(claim_ssr=("r2", "sum"),
+                                            worst=("residual", lambda r: float(r.abs().max())))
+    per = per.reset_index()
+    j = tot.iloc[0]
     base = tot[(tot.set == "baseline") & (tot.rule == "lowest") & np.isclose(tot.leg_mass_offset, 0.3)]
     base_ssr = float(base.ssr.iloc[0]) if len(base) else math.nan
     key = (j.set, j.rule, j.leg_mass_offset)
     jrows = df[(df.set == key[0]) & (df.rule == key[1]) & np.isclose(df.leg_mass_offset, key[2])]
     pc = []
     for cid, g in per.groupby("claim", sort=False):
-        b = g.loc[g.claim_ssr.idxmin()]
+        ok = g[g.worst <= 1.0]
+        c = (ok if len(ok) else g).copy()
+        c["_pref"] = (c.rule != "lowest").astype(int) + (~np.isclose(c.leg_mass_offset, 0.3))
+        b = c.sort_values(["claim_ssr", "_pref"], kind="stable").iloc[0]
         b0 = g[(g.set == "baseline") & (g.rule == "lowest") & np.isclose(g.leg_mass_offset, 0.3)]
         t = tot[(tot.set == b.set) & (tot.rule == b.rule) & np.isclose(tot.leg_mass_offset, b.leg_mass_offset)]
-        n_feat = int((df.claim == cid).sum() / max(1, len(tot)))
         pc.append({"claim": cid, "best_set": b.set, "rule": b.rule,
                    "leg_mass_offset": b.leg_mass_offset, "claim_ssr": b.claim_ssr,
+                   "worst_residual": b.worst,
                    "claim_ssr_baseline": float(b0.claim_ssr.iloc[0]) if len(b0) else math.nan,
-                   "total_ssr_there": float(t.ssr.iloc[0]), "n_features": n_feat,
-                   "met": bool(b.claim_ssr <= n_feat)})
+                   "total_ssr_there": float(t.ssr.iloc[0]), "met": bool(len(ok))})
     pc = pd.DataFrame(pc)
     order = {c: i for i, c in enumerate(C.CLAIM_IDS)}
     pc = pc.sort_values("claim", key=lambda s: s.map(order)).reset_index(drop=True)
@@ -673,7 +687,7 @@ def inverse_summary(df: pd.DataFrame) -> dict:
         worse = [c for c, v in r.items() if v > 0.25]
         tension.append({"change": s, "improves": ", ".join(better) or "—",
                         "worsens": ", ".join(worse) or "—"})
-    return {"ssr": tot.sort_values("ssr").reset_index(drop=True), "baseline_ssr": base_ssr,
+    return {"ssr": tot.drop(columns="_pref"), "baseline_ssr": base_ssr,
             "joint": {"set": key[0], "rule": key[1], "leg_mass_offset": float(key[2]),
                       "ssr": float(j.ssr), "n_features": int(len(jrows)),
                       "rms": float(math.sqrt(j.ssr / max(1, len(jrows)))),
@@ -941,6 +955,31 @@ def why_extended_active(passive: pd.DataFrame, active: pd.DataFrame) -> str:
             f"models by {C.fmt(ch.fixed_hip.median(), 2)} % (fixed hip), {C.fmt(ch.fixed_ankle.median(), 2)} % "
             f"(fixed ankle) and {C.fmt(ch.extended.median(), 2)} % (extended), so the active ordering is "
             f"the passive one (the gap of C15) plus small changes.")
+
+
+def why_by_edges(df: pd.DataFrame, group, metric, label: str) -> str:
+    """A sentence grouping curves by what ends their bands: ``label`` (``metric`` of each
+    curve, a number) per edge-kind mix, e.g. for the mass sweep or equal-ω_n groups."""
+    rows = []
+    for key, g in df.groupby(group):
+        v = metric(g)
+        if v is None or not np.isfinite(v):
+            continue
+        rows.append((kinds_text(sorted(set(edge_kind(g)))), v))
+    if not rows:
+        return f"No {label} could be computed."
+    t = pd.DataFrame(rows, columns=["kinds", "v"]).groupby("kinds").v.agg(["min", "max", "size"])
+    return "; ".join(f"curves ending at {k.replace(' ×1', '')}: {label} {C.fmt(r['min'], 3)}–"
+                     f"{C.fmt(r['max'], 3)} ({int(r['size'])} curves)" for k, r in t.iterrows()) + "."
+
+
+def why_threshold_order(thr_models: pd.DataFrame) -> str:
+    t = thr_models.pivot_table(index="omega_n", columns="model", values="w_min")
+    bad = t[~(t.fixed_hip > t.fixed_ankle)]
+    return ("The fixed-hip threshold is larger at every ω_n except "
+            + ", ".join(f"{w:g} rad/s ({C.fmt(r.fixed_hip, 3)} vs {C.fmt(r.fixed_ankle, 3)} m)"
+                        for w, r in bad.iterrows()) + "." if len(bad) else
+            "The fixed-hip threshold is larger than the fixed ankle's at every ω_n.")
 
 
 def why_rows(ledger: pd.DataFrame, texts: dict) -> list:
