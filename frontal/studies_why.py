@@ -753,34 +753,44 @@ def why_inertia(inertia: pd.DataFrame) -> str:
 def why_stiffness(d: pd.DataFrame, stiff: pd.DataFrame) -> str:
     """C3 from the doubling table and the stiffness sweep's edge kinds."""
     kinds = stiff.assign(kind=edge_kind(stiff)).set_index(["model", "curve", "stiffness"]).kind
-    parts = []
-    for (m, w), g in d.groupby(["model", "hip_width"]):
-        ks = [kinds.get((r.model, r.curve, r.stiffness), "?") + "/" +
-              kinds.get((r.model, r.curve, r.stiffness_x2), "?") for r in g.itertuples()]
-        parts.append(f"{m.replace('_', ' ')}, w = {w:g} m: median {_pct(float(g.rise_pct.median()))} "
-                     f"({kinds_text(k.split('/')[0] for k in ks)} at k)")
-    return ("The rise depends on what ends the band: " + "; ".join(parts) +
-            ". Flip edges rise by about the paper's 30–40 %; edges set by the loss of the cycle "
-            "(flight at touchdown) rise faster with k.")
+    d = d.assign(edges=[f"{kinds.get((r.model, r.curve, r.stiffness), '?')} at k, "
+                        f"{kinds.get((r.model, r.curve, r.stiffness_x2), '?')} at 2k"
+                        for r in d.itertuples()])
+    parts = [f"{e}: median {_pct(float(g.rise_pct.median()))} ({C.fmt(float(g.rise_pct.min()), 3)}–"
+             f"{_pct(float(g.rise_pct.max()))}, {len(g)} pairs)" for e, g in d.groupby("edges")]
+    per = "; ".join(f"{m.replace('_', ' ')}, w = {w:g} m: median {_pct(float(g.rise_pct.median()))}"
+                    for (m, w), g in d.groupby(["model", "hip_width"]))
+    return (f"The rise follows what ends the band. By edge kind: {'; '.join(parts)}. By model and "
+            f"width: {per}.")
 
 
 def why_leg_length(df: pd.DataFrame) -> str:
     rows = []
-    for c, g in df.groupby(["model", "curve"]):
-        g = g.dropna(subset=["omega_min"])
-        if len(g) < 3:
+    for (m, cv), g in df.groupby(["model", "curve"]):
+        g2 = g.dropna(subset=["omega_min"])
+        if len(g2) < 3:
             continue
-        var = 100 * (g.omega_min.max() - g.omega_min.min()) / g.omega_min.mean()
-        slope = float(np.polyfit(g.leg_length, g.omega_min, 1)[0])
-        rows.append((c, var, slope, kinds_text(edge_kind(g))))
-    bad = [r for r in rows if r[1] > 10 or r[2] <= 0]
-    good = [r for r in rows if not (r[1] > 10 or r[2] <= 0)]
-    s = "; ".join(f"{m.replace('_', ' ')} ({cv}): varies {_pct(v)}, slope {C.fmt(sl, 2)} rad/s per m, "
-                  f"edges {k}" for (m, cv), v, sl, k in bad)
-    t = (f"; the other {len(good)} curves vary at most {_pct(max(r[1] for r in good))} and rise "
-         "with l0") if good else ""
-    return f"The curves that miss the claim: {s}{t}." if bad else \
-        "Every curve varies by at most 10 % and rises with l0."
+        var = 100 * (g2.omega_min.max() - g2.omega_min.min()) / g2.omega_min.mean()
+        slope = float(np.polyfit(g2.leg_length, g2.omega_min, 1)[0])
+        rows.append((f"{m.replace('_', ' ')} ({cv})", var, slope, kinds_text(edge_kind(g))))
+    big = [r for r in rows if r[1] > 10]
+    fall = [r for r in rows if r[2] <= 0]
+    out = []
+    if big:
+        out.append("the curves varying by more than 10 % are " + "; ".join(
+            f"{n}: {_pct(v)}, edges {k}" for n, v, _, k in big))
+    if fall:
+        out.append("the curves falling with l0 are " + "; ".join(
+            f"{n}: {C.fmt(sl, 2)} rad/s per m over a variation of {_pct(v)}, edges {k}"
+            for n, v, sl, k in fall))
+    rest = [r for r in rows if r not in big and r not in fall]
+    if rest:
+        out.append(f"the other {len(rest)} curves vary at most {_pct(max(r[1] for r in rest))} and "
+                   "rise with l0")
+    if not out:
+        return "No curve had three stable points."
+    t = "; ".join(out) + "."
+    return t[0].upper() + t[1:]
 
 
 def why_fixed_ankle_width(df: pd.DataFrame) -> str:
@@ -835,7 +845,7 @@ def why_threshold(fitrow_text, thr_conv: pd.DataFrame) -> str:
     best = r11.assign(err=(r11.w_thr_11 / r11.eq3_11 - 1).abs()).sort_values("err").iloc[0]
     moves = r11.drop(index=[i for i in ["baseline"] if i in r11.index])
     mv = moves.assign(a=moves.shift_mm_11.abs()).sort_values("a", ascending=False).head(2)
-    mtext = ", ".join(f"{n} {C.fmt(r.shift_mm_11, 2)} mm" for n, r in mv.iterrows())
+    mtext = ", ".join(f"{n} ({r.shift_mm_11:+.0f} mm)" for n, r in mv.iterrows())
     b = (f"{C.fmt(100 * (base.w_thr_11 / base.eq3_11 - 1), 2)} %" if base is not None else "n/a")
     return (f"At ω_n = 11 rad/s the fixed-hip threshold lies {b} above eq. 3 with the baseline "
             f"conventions; the conventions that move it most are {mtext}; the closest any searched "
@@ -950,8 +960,9 @@ def why_extended_active(passive: pd.DataFrame, active: pd.DataFrame) -> str:
     p_rel = 100 * (pa.extended / pa.fixed_hip - 1)
     a_rel = 100 * (ac.extended / ac.fixed_hip - 1)
     ch = 100 * (ac / pa - 1)
-    return (f"With the stance PD the extended model is {C.fmt(a_rel.median(), 2)} % from the controlled "
-            f"fixed hip (median), passive it was {C.fmt(p_rel.median(), 2)} %: the PDs change the "
+    return (f"With the stance PD the extended model's ω_s,min is {a_rel.median():+.1f} % relative to the "
+            f"controlled fixed hip (median over the sets; the paper: about −15 %), passive it was "
+            f"{p_rel.median():+.1f} %: the PDs change the "
             f"models by {C.fmt(ch.fixed_hip.median(), 2)} % (fixed hip), {C.fmt(ch.fixed_ankle.median(), 2)} % "
             f"(fixed ankle) and {C.fmt(ch.extended.median(), 2)} % (extended), so the active ordering is "
             f"the passive one (the gap of C15) plus small changes.")
