@@ -155,3 +155,45 @@ def test_why_column_joins_the_ledger(tmp_path):
     with pytest.raises(ValueError, match="sentence"):
         claims.record_why([{"id": "C4", "verdict": "not", "why": " ", "section": "s"}],
                           directory=tmp_path)
+
+
+# ---------------------------------------------------------------- inverse reproduction
+def test_every_feature_is_computed_from_the_tasks_of_a_set():
+    # the solves one convention set asks for are exactly what the claim numbers read
+    fresh = [BENCHMARK.replace(mass=70.0), BENCHMARK.replace(leg_length=1.0),
+             BENCHMARK.replace(stiffness=12e3)]
+    tasks = W._tasks({"swing_fraction": 0.5}, fresh, with_extended=True)
+    names = [t[0] for t in tasks]
+    assert len(names) == len(set(names))
+    # each task's parameters carry the convention
+    assert all(t[3].swing_fraction == 0.5 for t in tasks)
+    res = {n: 10.0 + i for i, n in enumerate(names)}
+    res["threshold_11"], res["threshold_14"] = 0.4, 0.3
+    res["extended_0.3:first"] = 20.0
+    nums = W.claim_numbers(res, [15.0, 15.0, 15.0])
+    assert set(nums) == {f[0] for f in W.FEATURES}
+    assert all(np.isfinite(v) for v in nums.values())
+    # the first-band rule reads the extended model's first band
+    assert W.claim_numbers(res, [15.0] * 3, rule="first")["C15"] == pytest.approx(
+        20.0 / res["bench_fixed_hip"] - 1)
+
+
+def _long(set_name, vals, stage=1):
+    return [{"set": set_name, "stage": stage, "rule": "lowest", "leg_mass_offset": 0.3,
+             "feature": f, "claim": W._FEATURE[f][1], "paper": W._FEATURE[f][2], "value": v,
+             "residual": W.residual(f, v)} for f, v in vals.items()]
+
+
+def test_inverse_summary_finds_joint_best_and_tensions():
+    base = {"C4_wide": 0.4, "C14": 0.02, "C17": -1.0}
+    a = {"C4_wide": 0.1, "C14": 0.03, "C17": -1.0}    # fixes C4, worsens C14
+    b = {"C4_wide": 0.3, "C14": 0.005, "C17": -1.0}   # fixes C14, helps C4 a little
+    df = pd.DataFrame(_long("baseline", base) + _long("A", a) + _long("B", b))
+    s = W.inverse_summary(df)
+    assert s["joint"]["set"] == "B"
+    pc = s["per_claim"].set_index("claim")
+    assert pc.loc["C4", "best_set"] == "A" and bool(pc.loc["C4", "met"])
+    assert pc.loc["C14", "best_set"] == "B" and bool(pc.loc["C14", "met"])
+    assert not bool(pc.loc["C17", "met"])
+    t = s["tension"].set_index("change")
+    assert "C4" in t.loc["A", "improves"] and "C14" in t.loc["A", "worsens"]
