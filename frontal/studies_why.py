@@ -218,7 +218,8 @@ def far_gain_study(recompute=False, quick=False, params=BENCHMARK, executor=None
 
 def gain_for_change(gains: pd.DataFrame, model: str, change_pct: float) -> float:
     """Smallest K_P multiple at which ω_s,min has changed by ``change_pct`` (%, signed), by
-    log-linear interpolation between sweep points; ``nan`` when never reached."""
+    log-linear interpolation between sweep points (linear in K_P from the passive model to the
+    first gain); ``nan`` when never reached."""
     g = gains[(gains.model == model)].sort_values("factor")
     base = g[g.factor == 0].omega_min
     g = g[(g.factor > 0) & np.isfinite(g.omega_min)]
@@ -229,8 +230,8 @@ def gain_for_change(gains: pd.DataFrame, model: str, change_pct: float) -> float
     s = np.sign(change_pct)
     for i in range(len(ch)):
         if s * ch[i] >= s * change_pct:
-            if i == 0:
-                return float(f[0])
+            if i == 0:  # between the passive model (0) and the first gain: linear in K_P
+                return float(f[0] * change_pct / ch[0])
             a = (change_pct - ch[i - 1]) / (ch[i] - ch[i - 1])
             return float(np.exp(np.log(f[i - 1]) + a * (np.log(f[i]) - np.log(f[i - 1]))))
     return math.nan
@@ -273,7 +274,16 @@ def eq5_decomposition(cohort: pd.DataFrame, fresh: pd.DataFrame, model="fixed_hi
                         "omega_p_part": wp_part.to_numpy(), "residual_part": -resid.to_numpy(),
                         "refit": pr["mean"].to_numpy(), "pi_low": pr.pi_low.to_numpy(),
                         "pi_high": pr.pi_high.to_numpy(), "inside_pi": inside})
+    # three separate terms: omega_s,min = a omega_n + b omega_p + c
+    import statsmodels.api as sm
+
+    X = np.column_stack([g.omega_n, g.omega_p, np.ones(len(g))])
+    three = sm.OLS(g.omega_min.to_numpy(), X).fit()
+    a3, b3, c3 = (float(x) for x in three.params)
+    se3 = [float(x) for x in three.bse]
     return {"model": model, "s": s, "i": i, "n_cohort": len(g), "n_fresh": len(v),
+            "a3": a3, "b3": b3, "c3": c3, "a3_se": se3[0], "b3_se": se3[1], "c3_se": se3[2],
+            "omega_p_span": (float(g.omega_p.min()), float(g.omega_p.max())),
             "slope_part_mean": float(slope_part.mean()), "omega_p_part_mean": float(wp_part.mean()),
             "residual_part_mean": float(-resid.mean()), "eq5_error_mean": float(err.mean()),
             "eq5_error_max": float(err.abs().max()) if len(err) else math.nan,
@@ -425,11 +435,12 @@ def _fresh_models(n=C13_FRESH, quick=False):
             for r in g.to_dict("records")]
 
 
-def _tasks(conv: dict, fresh, with_extended=True, threshold_resolution=5e-3):
+def _tasks(conv: dict, fresh, with_extended=True, threshold_resolution=5e-3,
+           omega_ns=(11.0, 14.0)):
     """The solves one convention set needs: (name, kind, model, params, extra)."""
     base = BENCHMARK.replace(**conv)
     t = []
-    for wn in (11.0, 14.0):
+    for wn in omega_ns:
         b = base.with_natural_frequency(wn, keep="stiffness")
         for w in (0.34, 0.36, 0.52, 0.54):
             t.append((f"width_{wn:g}_{w:g}", "search", "fixed_hip", b.replace(hip_width=w),
@@ -524,13 +535,13 @@ def _set_name(conv: dict) -> str:
                      for k, v in sorted(conv.items()))
 
 
-def _evaluate(sets: dict, fresh, executor, with_extended, threshold_resolution):
+def _evaluate(sets: dict, fresh, executor, with_extended, threshold_resolution,
+              omega_ns=(11.0, 14.0)):
     from .sweep import map_points
 
     items = []
     for name, conv in sets.items():
-        ext = with_extended(name) if callable(with_extended) else with_extended
-        for t in _tasks(conv, fresh, ext, threshold_resolution):
+        for t in _tasks(conv, fresh, with_extended, threshold_resolution, omega_ns):
             items.append((name,) + t)
     out = map_points(_solve_task, items, executor=executor, progress=False,
                      key=lambda it: (it[0], it[1]))
@@ -581,13 +592,15 @@ def inverse_study(recompute=False, quick=False, executor=None, top=3):
     thr_res = 2e-2 if quick else 5e-3
     p = {"levels": {k: list(v) for k, v in CONVENTION_LEVELS.items()}, "quick": bool(quick),
          "features": [f[:5] for f in FEATURES], "offsets": list(LEG_MASS_OFFSETS),
-         "top": top, "threshold_resolution": thr_res, "fresh": C13_FRESH}
+         "top": top, "threshold_resolution": thr_res, "fresh": C13_FRESH,
+         "omega_ns": [11.0] if quick else [11.0, 14.0], "cap": MISSING_RESIDUAL}
 
     def compute():
         fresh = _fresh_models(C13_FRESH if not quick else 1, quick=quick)
         fresh_pred = [predict.min_stride_frequency(q) for q in fresh]
         s1 = _sets_stage1(quick)
-        res = _evaluate(s1, fresh, executor, not quick, thr_res)
+        res = _evaluate(s1, fresh, executor, not quick, thr_res,
+                        (11.0,) if quick else (11.0, 14.0))
         rows = _long_rows(s1, res, fresh_pred, 1)
         if not quick:
             df = pd.DataFrame(rows)
@@ -703,7 +716,8 @@ def threshold_by_convention(df: pd.DataFrame) -> pd.DataFrame:
 
     t = df[df.feature.isin(["C8_11", "C8_14"]) & (df.rule == "lowest")
            & np.isclose(df.leg_mass_offset, 0.3)]
-    t = t.pivot_table(index="set", columns="feature", values="value", sort=False)
+    t = t.pivot_table(index="set", columns="feature", values="value", sort=False, dropna=False)
+    t = t.reindex(columns=["C8_11", "C8_14"])
     out = pd.DataFrame(index=t.index)
     for wn in (11, 14):
         eq3 = predict.min_hip_width(BENCHMARK.with_natural_frequency(float(wn), keep="stiffness"))
@@ -824,6 +838,10 @@ def why_width(sens, thr_models, pairs) -> dict:
         alpha = pl[1] if pl else math.nan
         s = sens[(sens.model == "fixed_hip") & np.isclose(sens.omega_n, wn)]
         wide = float(s[np.isclose(s.w_from, 0.54)].rise_pct.iloc[0]) if len(s) else math.nan
+        if not np.isfinite(thr):
+            out[cid] = (f"The fixed-hip threshold was not computed at ω_n = {wn:g} rad/s; the wide "
+                        f"pair rises {_pct(wide)} (paper {paper[wn][1]:g} %).")
+            continue
         out[cid] = (f"Our fixed-hip threshold at ω_n = {wn:g} rad/s is {C.fmt(thr, 3)} m, "
                     f"{'above' if thr > 0.34 else 'below'} 0.34 m (eq. 3: {C.fmt(eq3, 3)} m), so the "
                     f"narrow pair {'has no stable cycle' if thr > 0.34 else 'is stable'}; the wide pair sits "
@@ -861,7 +879,15 @@ def why_eq5(dec: dict) -> tuple:
            f"the ω_n slope part (1 − s)ω_n = {dec['slope_part_mean']:+.2f} rad/s on average "
            f"(range {dec['slope_part_range'][0]:+.2f} to {dec['slope_part_range'][1]:+.2f}), the ω_p part "
            f"(1 − i)ω_p = {dec['omega_p_part_mean']:+.2f} rad/s and a residual of "
-           f"{dec['residual_part_mean']:+.2f} rad/s; the slope dominates at high ω_n. Chapter 7's refit "
+           f"{dec['residual_part_mean']:+.2f} rad/s; the slope dominates at high ω_n. Fitted as three "
+           f"terms, a ω_n + b ω_p + c, a = {dec['a3']:.3f} ± {dec['a3_se']:.3f}, b = {dec['b3']:.2f} ± "
+           f"{dec['b3_se']:.2f}, c = {dec['c3']:.2f} ± {dec['c3_se']:.2f} rad/s (standard errors; ω_p spans "
+           f"{dec['omega_p_span'][0]:.2f}–{dec['omega_p_span'][1]:.2f} rad/s): "
+           + (f"the intercept is zero within two standard errors and b is {abs(1 - dec['b3']) / dec['b3_se']:.0f} "
+              f"standard errors from 1, so eq. 5's ω_p term is too large while its ω_n term is too small. "
+              if abs(dec['c3']) < 2 * dec['c3_se'] else
+              f"both the ω_p term and the intercept differ from eq. 5's. ")
+           + f"Chapter 7's refit "
            f"predicts the {dec['n_fresh']} fresh models within {dec['refit_error_max']:.2f} rad/s "
            f"({dec['inside_pi']}/{dec['n_fresh']} inside its 95 % prediction interval, half-width "
            f"{dec['pi_halfwidth']:.2f} rad/s).")
@@ -900,6 +926,21 @@ def why_models(passive: pd.DataFrame) -> tuple:
     return c14, c15
 
 
+def _edge_text(row) -> str:
+    """``kind (event)`` of one search row: the named event when there is one, else its reason."""
+    kind = edge_kind(pd.DataFrame([row])).iloc[0]
+    ev = row.get("edge_event") if hasattr(row, "get") else None
+    if not isinstance(ev, str) or not ev or ev == "nan":
+        ev = row.get("reason") if hasattr(row, "get") else None
+    return f"{kind} ({ev})" if isinstance(ev, str) and ev and ev not in ("ok", "nan") else kind
+
+
+def _vertical(row) -> bool:
+    """Does this edge come from the vertical motion (loss of stance contact) rather than sway?"""
+    t = " ".join(str(row.get(k, "")) for k in ("edge_kind", "edge_event", "reason", "crossing"))
+    return any(w in t for w in ("flight", "grazing", "stance force", "touchdown force"))
+
+
 def why_hip_pd(tb: dict, gains: pd.DataFrame) -> str:
     g = gains[gains.model == "fixed_ankle"].sort_values("factor")
     base = float(g[g.factor == 0].omega_min.iloc[0])
@@ -913,13 +954,18 @@ def why_hip_pd(tb: dict, gains: pd.DataFrame) -> str:
          f"({tb['kp_hold'] / tb['kp']:.1f}× the paper's). ")
     if lowest is not None:
         s += (f"Up to {act.factor.max():g}× the gain, ω_s,min falls at most to "
-              f"{lowest.omega_min:.2f} rad/s ({100 * (lowest.omega_min / base - 1):+.0f} %, "
-              f"edge: {edge_kind(pd.DataFrame([lowest])).iloc[0]}), ")
-    s += ("never −85 %" if not np.isfinite(f85) else f"−85 % at {f85:.0f}×") + \
-        ("; below that the cycle is lost to the vertical bounce, not to sway, so the paper's "
-         "number needs a model (or reference posture) in which single-leg stance is statically held "
-         "and the bounce does not end the cycle." if not np.isfinite(f85) else ".")
-    return s
+              f"{lowest.omega_min:.2f} rad/s ({100 * (lowest.omega_min / base - 1):+.0f} %; edge: "
+              f"{_edge_text(lowest)}), ")
+    if np.isfinite(f85):
+        return s + f"and −85 % is reached at {f85:.0f}×."
+    s += "never −85 %"
+    hi = act[act.factor >= tb["kp_hold"] / tb["kp"]]
+    if len(hi) and all(_vertical(r) for r in hi.to_dict("records")):
+        s += ("; at gains that hold the stance the band ends where the stance leg loses contact, a "
+              "limit of the vertical bounce, not of the sway")
+    return s + (". The paper's number needs a reference posture that balances m g ρ "
+                "and a leg whose vertical motion does not end the cycle at low stride frequency, "
+                "i.e. a different model.")
 
 
 def why_ankle_pd(tb: dict, gains: pd.DataFrame, active_text: str = "") -> str:
@@ -960,12 +1006,17 @@ def why_extended_active(passive: pd.DataFrame, active: pd.DataFrame) -> str:
     p_rel = 100 * (pa.extended / pa.fixed_hip - 1)
     a_rel = 100 * (ac.extended / ac.fixed_hip - 1)
     ch = 100 * (ac / pa - 1)
+    med = {m: float(ch[m].median()) for m in ("fixed_hip", "fixed_ankle", "extended")}
+    big = {m: v for m, v in med.items() if abs(v) >= 10}
+    tail = ("so the active ordering is the passive one (the gap of C15) plus small changes."
+            if not big else
+            f"so the {' and '.join(m.replace('_', ' ') for m in big)} moves by more than 10 %, and the "
+            "active ordering is not simply the passive one.")
     return (f"With the stance PD the extended model's ω_s,min is {a_rel.median():+.1f} % relative to the "
             f"controlled fixed hip (median over the sets; the paper: about −15 %), passive it was "
             f"{p_rel.median():+.1f} %: the PDs change the "
             f"models by {C.fmt(ch.fixed_hip.median(), 2)} % (fixed hip), {C.fmt(ch.fixed_ankle.median(), 2)} % "
-            f"(fixed ankle) and {C.fmt(ch.extended.median(), 2)} % (extended), so the active ordering is "
-            f"the passive one (the gap of C15) plus small changes.")
+            f"(fixed ankle) and {C.fmt(ch.extended.median(), 2)} % (extended), " + tail)
 
 
 def why_by_edges(df: pd.DataFrame, group, metric, label: str) -> str:
