@@ -366,8 +366,13 @@ massless fixed-ankle model singular)."""
 BASELINE_CONVENTIONS = {"swing_fraction": 0.4, "profile": "quintic", "retraction": 0.2,
                         "damping_ratio": 0.1, "torso_offset": 0.2}
 
-LEG_MASS_OFFSETS = (0.15, 0.3, 0.45)
-"""Extended model: leg-mass offsets l_m searched (m; baseline 0.3 m)."""
+SWING_PD_DS = {"swing_pd_double_support": True}
+"""Extended model: the swing-hip PD kept on through double support (baseline: off)."""
+
+EXTENDED_OPTIONS = {"0.3": "l_m = 0.3 m", "0.15": "l_m = 0.15 m", "0.45": "l_m = 0.45 m",
+                    "ds": "swing PD on in double support"}
+"""The extended model's searched options (task key -> label); the first is the baseline."""
+BASE_EXT = EXTENDED_OPTIONS["0.3"]
 
 RULES = ("lowest", "first")
 """ω_s,min definitions: lower edge of the lowest stable band (baseline) or of
@@ -472,13 +477,13 @@ def _solve_task(item) -> dict:
     if kind == "threshold":
         row["value"] = min_hip_width(params, model, **extra)
         return row
-    if kind == "bands":
-        from .studies_extended import stable_bands
-
-        b = stable_bands(params, model, **extra)
-        row["value"] = b[-1][0].omega if b else math.nan
-        row["first"] = b[0][0].omega if b else math.nan
-        row["n_bands"] = len(b)
+    if kind == "bands":  # both omega_s,min rules from one search
+        r = min_stride_frequency(params, model, **extra)
+        d = r.to_dict()
+        row["value"] = d.get("omega_min_lowest_band", r.omega)
+        row["first"] = d.get("omega_min_first_band", r.omega)
+        row["n_bands"] = d.get("n_bands", 1 if r.found else 0)
+        row["edge"] = d.get("edge_kind", r.crossing)
         return row
     r = min_stride_frequency(params, model, **extra)
     row["value"] = r.omega
@@ -486,7 +491,7 @@ def _solve_task(item) -> dict:
     return row
 
 
-def claim_numbers(res: dict, fresh_pred, rule="lowest", leg_mass_offset=0.3) -> dict:
+def claim_numbers(res: dict, fresh_pred, rule="lowest", ext="0.3") -> dict:
     """The claims' numbers (:data:`FEATURES`) from one convention set's solves."""
     def v(name):
         return res.get(name, math.nan)
@@ -509,9 +514,8 @@ def claim_numbers(res: dict, fresh_pred, rule="lowest", leg_mass_offset=0.3) -> 
         out[f"C13_{j}"] = pred - v(f"fresh_{j}")
     fh, fa = v("bench_fixed_hip"), v("bench_fixed_ankle")
     out["C14"] = fa / fh - 1
-    ext = res.get(f"extended_{leg_mass_offset:g}" + ("" if rule == "lowest" else ":first"),
-                  math.nan)
-    out["C15"] = ext / fh - 1
+    e = res.get(f"extended_{ext}" + ("" if rule == "lowest" else ":first"), math.nan)
+    out["C15"] = e / fh - 1
     out["C16"] = rise(fh, v("active_fixed_hip"))
     out["C17"] = rise(fa, v("active_fixed_ankle"))
     return out
@@ -554,18 +558,18 @@ def _evaluate(sets: dict, fresh, executor, with_extended, threshold_resolution,
     return res
 
 
-def _long_rows(sets, res, fresh_pred, stage, offsets=(0.3,)):
+def _long_rows(sets, res, fresh_pred, stage, exts=("0.3",)):
     rows = []
     for name, conv in sets.items():
         for rule in RULES:
-            for lm in offsets:
-                if f"extended_{lm:g}" not in res[name] and lm != 0.3:
+            for ext in exts:
+                if ext != "0.3" and f"extended_{ext}" not in res[name]:
                     continue
-                nums = claim_numbers(res[name], fresh_pred, rule, lm)
+                nums = claim_numbers(res[name], fresh_pred, rule, ext)
                 for fid, val in nums.items():
                     f = _FEATURE[fid]
                     rows.append({"set": name, "stage": stage, "conventions": json.dumps(conv),
-                                 "rule": rule, "leg_mass_offset": lm, "feature": fid,
+                                 "rule": rule, "extended": EXTENDED_OPTIONS[ext], "feature": fid,
                                  "claim": f[1], "paper": f[2], "value": val,
                                  "residual": residual(fid, val)})
     return rows
@@ -577,13 +581,14 @@ def inverse_study(recompute=False, quick=False, executor=None, top=3):
     Stage 1: the baseline and each convention of :data:`CONVENTION_LEVELS`
     changed on its own. Stage 2: every combination of the best level of the
     ``top`` conventions that lowered the total squared residual in stage 1.
-    Stage 3: the extended model's leg-mass offset (:data:`LEG_MASS_OFFSETS`)
-    at the baseline and at the best stage-2 set. The ω_s,min rule
+    Stage 3: the extended model's options (:data:`EXTENDED_OPTIONS`: leg-mass
+    offset, swing-hip PD kept on in double support) at the baseline and at the
+    best set. The ω_s,min rule
     (:data:`RULES`) is applied to the extended model's bands of every set.
     All solves run on :func:`frontal.sweep.map_points`.
 
-    Returns the cache entry of a long table: one row per (set, rule, leg-mass
-    offset, feature) with the claim number and its normalised residual.
+    Returns the cache entry of a long table: one row per (set, rule, extended
+    option, feature) with the claim number and its normalised residual.
     """
     from . import predict
     from .studies import _cached
@@ -591,7 +596,7 @@ def inverse_study(recompute=False, quick=False, executor=None, top=3):
 
     thr_res = 2e-2 if quick else 5e-3
     p = {"levels": {k: list(v) for k, v in CONVENTION_LEVELS.items()}, "quick": bool(quick),
-         "features": [f[:5] for f in FEATURES], "offsets": list(LEG_MASS_OFFSETS),
+         "features": [f[:5] for f in FEATURES], "extended": list(EXTENDED_OPTIONS),
          "top": top, "threshold_resolution": thr_res, "fresh": C13_FRESH,
          "omega_ns": [11.0] if quick else [11.0, 14.0], "cap": MISSING_RESIDUAL}
 
@@ -628,17 +633,26 @@ def inverse_study(recompute=False, quick=False, executor=None, top=3):
             best_set = ssr.idxmin()
             conv_all = {**s1, **s2}
             s3 = {n: conv_all[n] for n in dict.fromkeys(["baseline", best_set])}
-            offsets = [lm for lm in LEG_MASS_OFFSETS if lm != 0.3]
-            items = [(n, f"extended_{lm:g}", "bands", "extended",
-                      BENCHMARK.replace(**conv, leg_mass_offset=lm), {})
-                     for n, conv in s3.items() for lm in offsets]
+            items = []
+            for n, conv in s3.items():
+                q = BENCHMARK.replace(**conv)
+                for ext in EXTENDED_OPTIONS:
+                    if ext == "0.3":
+                        continue
+                    if ext == "ds":
+                        items.append((n, "extended_ds", "bands", "extended", q,
+                                      {"control": {"active": False, **SWING_PD_DS}}))
+                    else:
+                        items.append((n, f"extended_{ext}", "bands", "extended",
+                                      q.replace(leg_mass_offset=float(ext)), {}))
             out = map_points(_solve_task, items, executor=executor, progress=False,
                              key=lambda it: (it[0], it[1]))
             for r in out.to_dict("records"):
                 res[r["set"]][r["task"]] = r.get("value", math.nan)
                 res[r["set"]][r["task"] + ":first"] = r.get("first", math.nan)
             for n in s3:
-                rows += _long_rows({n: s3[n]}, res, fresh_pred, 3, offsets=offsets)
+                rows += _long_rows({n: s3[n]}, res, fresh_pred, 3,
+                                   exts=[e for e in EXTENDED_OPTIONS if e != "0.3"])
         return pd.DataFrame(rows)
 
     return _cached("why_inverse", p, compute, recompute, quick)
@@ -656,29 +670,29 @@ def inverse_summary(df: pd.DataFrame) -> dict:
     df = df.copy()
     df["residual"] = [residual(f, v) for f, v in zip(df.feature, df.value)]
     df["r2"] = df.residual ** 2
-    combo = ["set", "rule", "leg_mass_offset"]
+    combo = ["set", "rule", "extended"]
     tot = df.groupby(combo).r2.sum().rename("ssr").reset_index()
     # ties (e.g. both rules give the same band) go to the baseline's options
-    tot["_pref"] = (tot.rule != "lowest").astype(int) + (~np.isclose(tot.leg_mass_offset, 0.3))
+    tot["_pref"] = (tot.rule != "lowest").astype(int) + (tot.extended != BASE_EXT)
     tot = tot.sort_values(["ssr", "_pref"], kind="stable").reset_index(drop=True)
     per = df.groupby(combo + ["claim"]).agg(claim_ssr=("r2", "sum"),
                                             worst=("residual", lambda r: float(r.abs().max())))
     per = per.reset_index()
     j = tot.iloc[0]
-    base = tot[(tot.set == "baseline") & (tot.rule == "lowest") & np.isclose(tot.leg_mass_offset, 0.3)]
+    base = tot[(tot.set == "baseline") & (tot.rule == "lowest") & (tot.extended == BASE_EXT)]
     base_ssr = float(base.ssr.iloc[0]) if len(base) else math.nan
-    key = (j.set, j.rule, j.leg_mass_offset)
-    jrows = df[(df.set == key[0]) & (df.rule == key[1]) & np.isclose(df.leg_mass_offset, key[2])]
+    key = (j.set, j.rule, j.extended)
+    jrows = df[(df.set == key[0]) & (df.rule == key[1]) & (df.extended == key[2])]
     pc = []
     for cid, g in per.groupby("claim", sort=False):
         ok = g[g.worst <= 1.0]
         c = (ok if len(ok) else g).copy()
-        c["_pref"] = (c.rule != "lowest").astype(int) + (~np.isclose(c.leg_mass_offset, 0.3))
+        c["_pref"] = (c.rule != "lowest").astype(int) + (c.extended != BASE_EXT)
         b = c.sort_values(["claim_ssr", "_pref"], kind="stable").iloc[0]
-        b0 = g[(g.set == "baseline") & (g.rule == "lowest") & np.isclose(g.leg_mass_offset, 0.3)]
-        t = tot[(tot.set == b.set) & (tot.rule == b.rule) & np.isclose(tot.leg_mass_offset, b.leg_mass_offset)]
+        b0 = g[(g.set == "baseline") & (g.rule == "lowest") & (g.extended == BASE_EXT)]
+        t = tot[(tot.set == b.set) & (tot.rule == b.rule) & (tot.extended == b.extended)]
         pc.append({"claim": cid, "best_set": b.set, "rule": b.rule,
-                   "leg_mass_offset": b.leg_mass_offset, "claim_ssr": b.claim_ssr,
+                   "extended": b.extended, "claim_ssr": b.claim_ssr,
                    "worst_residual": b.worst,
                    "claim_ssr_baseline": float(b0.claim_ssr.iloc[0]) if len(b0) else math.nan,
                    "total_ssr_there": float(t.ssr.iloc[0]), "met": bool(len(ok))})
@@ -686,7 +700,7 @@ def inverse_summary(df: pd.DataFrame) -> dict:
     order = {c: i for i, c in enumerate(C.CLAIM_IDS)}
     pc = pc.sort_values("claim", key=lambda s: s.map(order)).reset_index(drop=True)
     # one-at-a-time changes (stage 1, rule lowest): which claims improve / worsen
-    s1 = per[(per.rule == "lowest") & np.isclose(per.leg_mass_offset, 0.3)]
+    s1 = per[(per.rule == "lowest") & (per.extended == BASE_EXT)]
     s1 = s1[s1.set.isin(df[df.stage == 1].set.unique())]
     piv = s1.pivot_table(index="set", columns="claim", values="claim_ssr")
     if "baseline" in piv.index:
@@ -701,7 +715,7 @@ def inverse_summary(df: pd.DataFrame) -> dict:
         tension.append({"change": s, "improves": ", ".join(better) or "—",
                         "worsens": ", ".join(worse) or "—"})
     return {"ssr": tot.drop(columns="_pref"), "baseline_ssr": base_ssr,
-            "joint": {"set": key[0], "rule": key[1], "leg_mass_offset": float(key[2]),
+            "joint": {"set": key[0], "rule": key[1], "extended": key[2],
                       "ssr": float(j.ssr), "n_features": int(len(jrows)),
                       "rms": float(math.sqrt(j.ssr / max(1, len(jrows)))),
                       "rows": jrows[["feature", "claim", "paper", "value", "residual"]]
@@ -715,7 +729,7 @@ def threshold_by_convention(df: pd.DataFrame) -> pd.DataFrame:
     from . import predict
 
     t = df[df.feature.isin(["C8_11", "C8_14"]) & (df.rule == "lowest")
-           & np.isclose(df.leg_mass_offset, 0.3)]
+           & (df.extended == BASE_EXT)]
     t = t.pivot_table(index="set", columns="feature", values="value", sort=False, dropna=False)
     t = t.reindex(columns=["C8_11", "C8_14"])
     out = pd.DataFrame(index=t.index)
@@ -926,19 +940,36 @@ def why_models(passive: pd.DataFrame) -> tuple:
     return c14, c15
 
 
+def _event_label(ev: str) -> str:
+    try:
+        from .margins import BY_NAME
+    except ImportError:  # pragma: no cover - older package
+        return ev
+    spec = BY_NAME.get(ev)
+    return getattr(spec, "label", ev) if spec is not None else ev
+
+
 def _edge_text(row) -> str:
-    """``kind (event)`` of one search row: the named event when there is one, else its reason."""
+    """``kind (what vanishes)`` of one search row: the named event when there is one, else the
+    search's reason."""
     kind = edge_kind(pd.DataFrame([row])).iloc[0]
     ev = row.get("edge_event") if hasattr(row, "get") else None
-    if not isinstance(ev, str) or not ev or ev == "nan":
-        ev = row.get("reason") if hasattr(row, "get") else None
+    if isinstance(ev, str) and ev and ev != "nan":
+        return f"{kind} ({_event_label(ev)} reaches 0)"
+    ev = row.get("reason") if hasattr(row, "get") else None
     return f"{kind} ({ev})" if isinstance(ev, str) and ev and ev not in ("ok", "nan") else kind
 
 
+VERTICAL_EVENTS = ("stance_force_touchdown", "stance_force_min", "leading_force_touchdown",
+                   "leading_force_min")
+"""Margins of the vertical motion: a leg force reaching zero (flight, or a leg that pulls)."""
+
+
 def _vertical(row) -> bool:
-    """Does this edge come from the vertical motion (loss of stance contact) rather than sway?"""
-    t = " ".join(str(row.get(k, "")) for k in ("edge_kind", "edge_event", "reason", "crossing"))
-    return any(w in t for w in ("flight", "grazing", "stance force", "touchdown force"))
+    """Does this edge come from the vertical motion (a leg force reaching 0) rather than sway?"""
+    if str(row.get("edge_event", "")) in VERTICAL_EVENTS:
+        return True
+    return "flight" in str(row.get("reason", ""))
 
 
 def why_hip_pd(tb: dict, gains: pd.DataFrame) -> str:

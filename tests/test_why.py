@@ -179,7 +179,7 @@ def test_every_feature_is_computed_from_the_tasks_of_a_set():
 
 
 def _long(set_name, vals, stage=1):
-    return [{"set": set_name, "stage": stage, "rule": "lowest", "leg_mass_offset": 0.3,
+    return [{"set": set_name, "stage": stage, "rule": "lowest", "extended": W.BASE_EXT,
              "feature": f, "claim": W._FEATURE[f][1], "paper": W._FEATURE[f][2], "value": v,
              "residual": W.residual(f, v)} for f, v in vals.items()]
 
