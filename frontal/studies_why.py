@@ -237,6 +237,19 @@ def gain_for_change(gains: pd.DataFrame, model: str, change_pct: float) -> float
     return math.nan
 
 
+def largest_drop(gains: pd.DataFrame, model: str) -> dict:
+    """The largest fall of ω_s,min between neighbouring gains of the far gain sweep."""
+    g = gains[(gains.model == model) & (gains.factor > 0)].dropna(subset=["omega_min"])
+    g = g.sort_values("factor")
+    if len(g) < 2:
+        return {"factor_low": math.nan, "factor_high": math.nan, "drop": math.nan}
+    d = -np.diff(g.omega_min.to_numpy())
+    i = int(np.argmax(d))
+    return {"factor_low": float(g.factor.iloc[i]), "factor_high": float(g.factor.iloc[i + 1]),
+            "omega_before": float(g.omega_min.iloc[i]), "omega_after": float(g.omega_min.iloc[i + 1]),
+            "drop": float(d[i])}
+
+
 # ---------------------------------------------------------------------------
 # eq. 5's error (C12, C13)
 # ---------------------------------------------------------------------------
@@ -972,7 +985,12 @@ def _vertical(row) -> bool:
     return "flight" in str(row.get("reason", ""))
 
 
-def why_hip_pd(tb: dict, gains: pd.DataFrame) -> str:
+def _tilt_deg(params, kp, model="fixed_ankle") -> str:
+    a = torque_balance(params, model, kp)["static_tilt"]
+    return f"{math.degrees(a):.0f}°" if np.isfinite(a) else "none (no static balance)"
+
+
+def why_hip_pd(tb: dict, gains: pd.DataFrame, params: ModelParams = BENCHMARK) -> str:
     g = gains[gains.model == "fixed_ankle"].sort_values("factor")
     base = float(g[g.factor == 0].omega_min.iloc[0])
     act = g[g.factor > 0].dropna(subset=["omega_min"])
@@ -983,6 +1001,13 @@ def why_hip_pd(tb: dict, gains: pd.DataFrame) -> str:
          f"would balance that only at a {math.degrees(tb['static_tilt']):.0f}° tilt, and holding within "
          f"{math.degrees(tb['tilt_tol']):.0f}° needs K_P ≈ {tb['kp_hold']:.0f} "
          f"({tb['kp_hold'] / tb['kp']:.1f}× the paper's). ")
+    dr = largest_drop(gains, "fixed_ankle")
+    if np.isfinite(dr["drop"]):
+        s += (f"The largest fall of ω_s,min, {dr['omega_before']:.2f} → {dr['omega_after']:.2f} rad/s, "
+              f"comes between {dr['factor_low']:g}× and {dr['factor_high']:g}× the paper's gain, "
+              f"where the static single-leg tilt the PD allows falls from "
+              f"{_tilt_deg(params, dr['factor_low'] * tb['kp'])} to "
+              f"{_tilt_deg(params, dr['factor_high'] * tb['kp'])}. ")
     if lowest is not None:
         s += (f"Up to {act.factor.max():g}× the gain, ω_s,min falls at most to "
               f"{lowest.omega_min:.2f} rad/s ({100 * (lowest.omega_min / base - 1):+.0f} %; edge: "
@@ -1001,11 +1026,16 @@ def why_hip_pd(tb: dict, gains: pd.DataFrame) -> str:
 
 def why_ankle_pd(tb: dict, gains: pd.DataFrame, active_text: str = "") -> str:
     f1 = gain_for_change(gains, "fixed_hip", -1.0)
+    dr = largest_drop(gains, "fixed_hip")
+    hold = (f" Holding single-leg stance within {math.degrees(tb['tilt_tol']):.0f}° would take "
+            f"K_P ≈ {tb['kp_hold']:.0f} N·m/rad ({tb['kp_hold'] / tb['kp']:.0f}×); the sweep's largest "
+            f"fall of ω_s,min comes between {dr['factor_low']:g}× and {dr['factor_high']:g}×."
+            if np.isfinite(dr["drop"]) else "")
     return (f"The ankle PD (K_P = {tb['kp']:.0f} N·m/rad) is {100 * tb['kp_ratio']:.0f} % of the "
             f"fixed hip's toppling stiffness m g (l_eq + d) = {tb['toppling_stiffness']:.0f} N·m/rad, "
             f"so it helps a little, in proportion to K_P: at the benchmark ω_s,min changes by less "
             f"than 1 % only below {C.fmt(f1, 2)}× the paper's gain "
-            f"(K_P ≈ {C.fmt(f1 * tb['kp'], 3)} N·m/rad){active_text}.")
+            f"(K_P ≈ {C.fmt(f1 * tb['kp'], 3)} N·m/rad){active_text}." + hold)
 
 
 def why_gains(gains: pd.DataFrame) -> str:
