@@ -1033,7 +1033,7 @@ def why_ankle_pd(tb: dict, gains: pd.DataFrame, active_text: str = "") -> str:
             if np.isfinite(dr["drop"]) else "")
     return (f"The ankle PD (K_P = {tb['kp']:.0f} N·m/rad) is {100 * tb['kp_ratio']:.0f} % of the "
             f"fixed hip's toppling stiffness m g (l_eq + d) = {tb['toppling_stiffness']:.0f} N·m/rad, "
-            f"so it helps a little, in proportion to K_P: at the benchmark ω_s,min changes by less "
+            f"so it cannot hold the stance and its effect grows gradually with K_P: at the benchmark ω_s,min changes by less "
             f"than 1 % only below {C.fmt(f1, 2)}× the paper's gain "
             f"(K_P ≈ {C.fmt(f1 * tb['kp'], 3)} N·m/rad){active_text}." + hold)
 
