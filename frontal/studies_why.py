@@ -376,6 +376,15 @@ ratio 0.05–0.2 (the paper states 0.2 l0 and 0.1; searched to see what they
 would do); torso offset 0.1–0.3 m (the paper states 0.2 m; d = 0 makes the
 massless fixed-ankle model singular)."""
 
+PAPER_STATED = ("retraction", "damping_ratio", "torso_offset")
+"""Conventions whose values the paper states (0.2 l0, 0.1, 0.2 m); the others are open."""
+
+
+def stated_changes(set_name: str) -> list:
+    """The conventions the paper states that a searched set changes (from its name)."""
+    return [k for k in PAPER_STATED if f"{k} =" in set_name]
+
+
 BASELINE_CONVENTIONS = {"swing_fraction": 0.4, "profile": "quintic", "retraction": 0.2,
                         "damping_ratio": 0.1, "torso_offset": 0.2}
 
@@ -889,13 +898,21 @@ def why_threshold(fitrow_text, thr_conv: pd.DataFrame) -> str:
     base = r11.loc["baseline"] if "baseline" in r11.index else None
     best = r11.assign(err=(r11.w_thr_11 / r11.eq3_11 - 1).abs()).sort_values("err").iloc[0]
     moves = r11.drop(index=[i for i in ["baseline"] if i in r11.index])
-    mv = moves.assign(a=moves.shift_mm_11.abs()).sort_values("a", ascending=False).head(2)
+    moves = moves[[", " not in n for n in moves.index]]  # one convention changed at a time
+    mv = moves.assign(a=moves.shift_mm_11.abs()).sort_values("a", ascending=False).head(3)
     mtext = ", ".join(f"{n} ({r.shift_mm_11:+.0f} mm)" for n, r in mv.iterrows())
     b = (f"{C.fmt(100 * (base.w_thr_11 / base.eq3_11 - 1), 2)} %" if base is not None else "n/a")
+    err = 100 * (best.w_thr_11 / best.eq3_11 - 1)
+    st_ = stated_changes(best.name)
+    if abs(err) <= 10:
+        end = (f"so eq. 3 is approached within 10 % only by {best.name}"
+               + (f", which changes values the paper states ({', '.join(st_)})" if st_ else "") + ".")
+    else:
+        end = "so within these bounds no convention brings the threshold to eq. 3."
     return (f"At ω_n = 11 rad/s the fixed-hip threshold lies {b} above eq. 3 with the baseline "
-            f"conventions; the conventions that move it most are {mtext}; the closest any searched "
-            f"setting comes is {C.fmt(100 * (best.w_thr_11 / best.eq3_11 - 1), 2)} % above eq. 3 "
-            f"({best.name}), so within these bounds no convention brings the threshold to eq. 3.")
+            f"conventions; changed one at a time, the conventions that move it most are {mtext}; the "
+            f"closest any searched "
+            f"setting comes is {C.fmt(err, 2)} % above eq. 3 ({best.name}), " + end)
 
 
 def why_eq5(dec: dict) -> tuple:
