@@ -398,7 +398,8 @@ BASE_EXT = EXTENDED_OPTIONS["0.3"]
 
 RULES = ("lowest", "first")
 """ω_s,min definitions: lower edge of the lowest stable band (baseline) or of
-the first band met from above (the earlier rule)."""
+the first band met from above (the earlier rule). Every search reports both, so
+the rule is applied to every claim number of every set at no extra cost."""
 
 MISSING_RESIDUAL = 3.0
 """Normalised residual given to a claim number that cannot be computed under a
@@ -508,14 +509,18 @@ def _solve_task(item) -> dict:
         row["edge"] = d.get("edge_kind", r.crossing)
         return row
     r = min_stride_frequency(params, model, **extra)
+    d = r.to_dict()
     row["value"] = r.omega
-    row["edge"] = r.to_dict().get("edge_kind", r.crossing)
+    row["first"] = d.get("omega_min_first_band", r.omega)  # the other omega_s,min rule
+    row["edge"] = d.get("edge_kind", r.crossing)
     return row
 
 
 def claim_numbers(res: dict, fresh_pred, rule="lowest", ext="0.3") -> dict:
     """The claims' numbers (:data:`FEATURES`) from one convention set's solves."""
-    def v(name):
+    def v(name):  # omega_s,min under the chosen rule (thresholds do not depend on it)
+        if rule == "first" and name + ":first" in res:
+            return res[name + ":first"]
         return res.get(name, math.nan)
 
     def rise(a, b):
@@ -575,7 +580,7 @@ def _evaluate(sets: dict, fresh, executor, with_extended, threshold_resolution,
     for r in out.to_dict("records"):
         d = res.setdefault(r["set"], {})
         d[r["task"]] = r.get("value", math.nan)
-        if r.get("kind") == "bands":
+        if r.get("kind") in ("bands", "search"):
             d[r["task"] + ":first"] = r.get("first", math.nan)
     return res
 
@@ -620,7 +625,8 @@ def inverse_study(recompute=False, quick=False, executor=None, top=3):
     p = {"levels": {k: list(v) for k, v in CONVENTION_LEVELS.items()}, "quick": bool(quick),
          "features": [f[:5] for f in FEATURES], "extended": list(EXTENDED_OPTIONS),
          "top": top, "threshold_resolution": thr_res, "fresh": C13_FRESH,
-         "omega_ns": [11.0] if quick else [11.0, 14.0], "cap": MISSING_RESIDUAL}
+         "omega_ns": [11.0] if quick else [11.0, 14.0], "cap": MISSING_RESIDUAL,
+         "rules": "all searches"}
 
     def compute():
         fresh = _fresh_models(C13_FRESH if not quick else 1, quick=quick)
@@ -904,9 +910,13 @@ def why_threshold(fitrow_text, thr_conv: pd.DataFrame) -> str:
     b = (f"{C.fmt(100 * (base.w_thr_11 / base.eq3_11 - 1), 2)} %" if base is not None else "n/a")
     err = 100 * (best.w_thr_11 / best.eq3_11 - 1)
     st_ = stated_changes(best.name)
+    close = [n for n, r in r11.iterrows() if abs(100 * (r.w_thr_11 / r.eq3_11 - 1)) <= 10]
+    st_ = sorted({k for n in close for k in stated_changes(n)})
     if abs(err) <= 10:
-        end = (f"so eq. 3 is approached within 10 % only by {best.name}"
-               + (f", which changes values the paper states ({', '.join(st_)})" if st_ else "") + ".")
+        end = (f"so eq. 3 is approached within 10 % by {len(close)} of {len(r11)} searched sets "
+               f"({'; '.join(close)})"
+               + (f", all of which change values the paper states ({', '.join(st_)})"
+                  if st_ and all(stated_changes(n) for n in close) else "") + ".")
     else:
         end = "so within these bounds no convention brings the threshold to eq. 3."
     return (f"At ω_n = 11 rad/s the fixed-hip threshold lies {b} above eq. 3 with the baseline "

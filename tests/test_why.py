@@ -176,6 +176,12 @@ def test_every_feature_is_computed_from_the_tasks_of_a_set():
     # the first-band rule reads the extended model's first band
     assert W.claim_numbers(res, [15.0] * 3, rule="first")["C15"] == pytest.approx(
         20.0 / res["bench_fixed_hip"] - 1)
+    # and every search's first band when it differs from the lowest one
+    res["bench_fixed_ankle:first"] = 2 * res["bench_fixed_ankle"]
+    assert W.claim_numbers(res, [15.0] * 3, rule="first")["C14"] == pytest.approx(
+        2 * res["bench_fixed_ankle"] / res["bench_fixed_hip"] - 1)
+    assert W.claim_numbers(res, [15.0] * 3)["C14"] == pytest.approx(
+        res["bench_fixed_ankle"] / res["bench_fixed_hip"] - 1)
 
 
 def _long(set_name, vals, stage=1):
