@@ -568,21 +568,32 @@ def _set_name(conv: dict) -> str:
 
 def _evaluate(sets: dict, fresh, executor, with_extended, threshold_resolution,
               omega_ns=(11.0, 14.0)):
-    from .sweep import map_points
-
     items = []
     for name, conv in sets.items():
         for t in _tasks(conv, fresh, with_extended, threshold_resolution, omega_ns):
             items.append((name,) + t)
+    res = {}
+    _collect(res, items, executor)
+    return res
+
+
+def _collect(res: dict, items, executor):
+    """Run the solves on map_points and store value (and first band) by set and task.
+
+    A solve that raised is stored as nan (its claim numbers then get the
+    missing residual), keyed by its item, since an error row has no task name.
+    """
+    from .sweep import map_points
+
     out = map_points(_solve_task, items, executor=executor, progress=False,
                      key=lambda it: (it[0], it[1]))
-    res = {}
-    for r in out.to_dict("records"):
-        d = res.setdefault(r["set"], {})
-        d[r["task"]] = r.get("value", math.nan)
-        if r.get("kind") in ("bands", "search"):
-            d[r["task"] + ":first"] = r.get("first", math.nan)
-    return res
+    for it, r in zip(items, out.to_dict("records")):
+        d = res.setdefault(it[0], {})
+        v = r.get("value", math.nan)
+        d[it[1]] = v if v is not None else math.nan
+        if it[2] in ("bands", "search"):
+            f = r.get("first", math.nan)
+            d[it[1] + ":first"] = f if f is not None else math.nan
 
 
 def _long_rows(sets, res, fresh_pred, stage, exts=("0.3",)):
@@ -610,16 +621,14 @@ def inverse_study(recompute=False, quick=False, executor=None, top=3):
     ``top`` conventions that lowered the total squared residual in stage 1.
     Stage 3: the extended model's options (:data:`EXTENDED_OPTIONS`: leg-mass
     offset, swing-hip PD kept on in double support) at the baseline and at the
-    best set. The ω_s,min rule
-    (:data:`RULES`) is applied to the extended model's bands of every set.
-    All solves run on :func:`frontal.sweep.map_points`.
+    best set. The ω_s,min rule (:data:`RULES`) is applied to every search
+    of every set. All solves run on :func:`frontal.sweep.map_points`.
 
     Returns the cache entry of a long table: one row per (set, rule, extended
     option, feature) with the claim number and its normalised residual.
     """
     from . import predict
     from .studies import _cached
-    from .sweep import map_points
 
     thr_res = 2e-2 if quick else 5e-3
     p = {"levels": {k: list(v) for k, v in CONVENTION_LEVELS.items()}, "quick": bool(quick),
@@ -673,11 +682,7 @@ def inverse_study(recompute=False, quick=False, executor=None, top=3):
                     else:
                         items.append((n, f"extended_{ext}", "bands", "extended",
                                       q.replace(leg_mass_offset=float(ext)), {}))
-            out = map_points(_solve_task, items, executor=executor, progress=False,
-                             key=lambda it: (it[0], it[1]))
-            for r in out.to_dict("records"):
-                res[r["set"]][r["task"]] = r.get("value", math.nan)
-                res[r["set"]][r["task"] + ":first"] = r.get("first", math.nan)
+            _collect(res, items, executor)
             for n in s3:
                 rows += _long_rows({n: s3[n]}, res, fresh_pred, 3,
                                    exts=[e for e in EXTENDED_OPTIONS if e != "0.3"])

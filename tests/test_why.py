@@ -203,3 +203,13 @@ def test_inverse_summary_finds_joint_best_and_tensions():
     assert not bool(pc.loc["C17", "met"])
     t = s["tension"].set_index("change")
     assert "C4" in t.loc["A", "improves"] and "C14" in t.loc["A", "worsens"]
+
+
+def test_a_failing_solve_becomes_a_missing_number():
+    # an invalid bracket raises inside the task; the set keeps a nan, not an exception
+    res = {}
+    W._collect(res, [("s", "threshold_11", "threshold", "fixed_hip", BENCHMARK,
+                      {"lo": 0.5, "hi": 0.1})], "serial")
+    assert math.isnan(res["s"]["threshold_11"])
+    nums = W.claim_numbers(res["s"], [15.0])
+    assert math.isnan(nums["C8_11"]) and W.residual("C8_11", nums["C8_11"]) == W.MISSING_RESIDUAL
