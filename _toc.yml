@@ -15,4 +15,5 @@ chapters:
 - file: book/12_stability_maps
 - file: book/13_design
 - file: book/14_edges
+- file: book/15_disagreements
 - file: book/16_linear_theory
