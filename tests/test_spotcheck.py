@@ -164,6 +164,53 @@ def _design(key):
     return 1
 
 
+def _linear_rows(key):
+    """Linear and nonlinear multipliers of one row per model, recomputed (chapter 16)."""
+    from frontal.studies_linear import compare_at
+
+    df, meta = _table(key)
+    params = ModelParams(**meta["parameters"]["params"]) if "params" in meta["parameters"] \
+        else BENCHMARK
+    n = 0
+    for model, g in df.groupby("model"):
+        row = g[np.isfinite(g.lin_max) & np.isfinite(g.nl_max)].iloc[0]
+        p = params.replace(hip_width=float(row.hip_width)) if "hip_width" in row else params
+        ours, _ = compare_at(p, model, float(row.omega))
+        assert abs(ours["lin_max"] - row.lin_max) <= MULTIPLIER_TOL, (key, model, ours["lin_max"])
+        assert abs(ours["nl_max"] - row.nl_max) <= MULTIPLIER_TOL, (key, model, ours["nl_max"])
+        n += 1
+    return n
+
+
+def _linear_edges(key):
+    """The linear omega_s,min of one model of the table, recomputed (chapter 16)."""
+    from frontal.linear import linear_min_stride_frequency
+
+    df, _ = _table(key)
+    rows = df[np.isfinite(df.omega_lin)]
+    row = rows.iloc[0]
+    p = ModelParams(**{**BENCHMARK.__dict__,
+                       **{f: float(row[f]) for f in ("mass", "stiffness", "leg_length",
+                                                      "hip_width") if f in row}})
+    if "mass" not in row:  # the scaling grid: omega_n through the mass at the base stiffness
+        p = BENCHMARK.replace(leg_length=float(row.leg_length), hip_width=float(row.hip_width))
+        p = p.replace(mass=p.stiffness / float(row.omega_n) ** 2)
+    _same_edge(linear_min_stride_frequency(p, row.model).omega, float(row.omega_lin), 0.01)
+    return 1
+
+
+def _why_gains(key):
+    from frontal.studies_why import _far_gain_point
+
+    df, meta = _table(key)
+    params = ModelParams(**meta["parameters"]["params"])
+    rows = _picks(df[df.model.isin(["fixed_hip", "fixed_ankle"])])
+    for _, row in rows.iterrows():
+        ours = _far_gain_point((row.model, float(row.factor), params))
+        _same_edge(ours["omega_min"], float(row.omega_min), 0.01)
+    return len(rows)
+
+
 CHECKS = {
     **{k: _sweep_rows for k in ("mass_sweep", "inertia_sweep", "stiffness_sweep",
                                 "leg_length_sweep", "hip_width_sweep", "random_models_seed1",
@@ -175,6 +222,9 @@ CHECKS = {
     "threshold_widths_models": _thresholds, "conventions": _conventions,
     "compare_passive": _compare, "compare_active": _compare, "gain_sweep": _gains,
     "leg_mass_offset": _leg_mass_offset, "design": _design,
+    "linear_branches": _linear_rows, "linear_convergence": _linear_rows,
+    "linear_cohort_seed1": _linear_edges, "linear_scaling": _linear_edges,
+    "why_gains": _why_gains,
 }
 
 COMMITTED = sorted(p.stem for p in Path(DATA_DIR).glob("*.json") if not p.stem.endswith(".quick"))
