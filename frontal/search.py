@@ -121,6 +121,18 @@ class MinFrequencyResult:
         return "; ".join(f"[{b.omega_low:.2f}, {b.omega_high:.2f}] ({b.lower.kind}/{b.upper.kind})"
                          for b in self.bands)
 
+    def summary(self) -> str:
+        """One line per special point of the branch (top down), then the bands and omega_s,min."""
+        lines = [f"{self.model}: {len(self.branch)} solves, {self.nmaps} maps"]
+        for e in self.special_points:
+            ev = f" [{e.event}]" if e.event else ""
+            lines.append(f"  {e.kind:<14s} omega = {e.omega:9.4f} rad/s  bracket "
+                         f"[{e.bracket[0]:.4f}, {e.bracket[1]:.4f}]  value {e.value:.4g}{ev}")
+        lines.append(f"  bands: {self.bands_text() or 'none'}")
+        lines.append(f"  omega_s,min = {self.omega:.4f} rad/s ({self.rule} band, "
+                     f"lower edge {self.crossing})")
+        return "\n".join(lines)
+
     def to_dict(self) -> dict:
         d = {"model": self.model, "omega_min": self.omega, "omega_min_hz": self.omega_hz,
              "bracket_low": self.bracket[0], "bracket_high": self.bracket[1],

@@ -215,3 +215,19 @@ def test_swing_pd_in_double_support_is_an_option():
     y1, s1 = ctx1(r0.state)
     assert s0 == s1 == 0
     assert np.max(np.abs(y1 - y0)) > 1e-4
+
+
+def test_summary_lists_every_special_point(hip_edge):
+    text = hip_edge.summary()
+    assert text.count("flip") >= 2 and "grazing" in text
+    assert len(text.splitlines()) == len(hip_edge.special_points) + 3
+
+
+def test_extended_branch_end_is_named_by_a_margin():
+    """An extended-model band that ends without a multiplier crossing: the trailing leg's
+    force dips to zero in double support (its liftoff would jump earlier)."""
+    from frontal.studies_extended import PARAM_SETS
+
+    r = min_stride_frequency(PARAM_SETS["heavy_soft"], "extended")
+    assert r.edge.kind == "grazing" and r.edge.event == "trailing_force_dip"
+    assert 0 < r.orbit.margins["trailing_force_dip"].value < 0.01 * 90 * 9.81
