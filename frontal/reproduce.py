@@ -129,6 +129,13 @@ STUDIES = [
     ("frontal.studies_compare", "leg_mass_offset_study", {}),
     ("frontal.studies_maps", "map_study", {}),
     ("frontal.studies_maps", "design_study", {}),
+    ("frontal.studies_edges", "edge_margin_study", {}),
+    ("frontal.studies_why", "far_gain_study", {}),
+    ("frontal.studies_why", "inverse_study", {}),
+    ("frontal.studies_linear", "branch_study", {}),
+    ("frontal.studies_linear", "convergence_study", {}),
+    ("frontal.studies_linear", "cohort_study", {"n_models": 50, "seed": 1}),
+    ("frontal.studies_linear", "scaling_study", {}),
 ]
 """Every study a chapter runs at full size, with the arguments the chapters pass
 (chapters 7-8: the 50-model cohort, seed 1, and the 10 validation models, seed 2)."""
