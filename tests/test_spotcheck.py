@@ -211,6 +211,19 @@ def _why_gains(key):
     return len(rows)
 
 
+def _edge_margins(key):
+    """The edge (omega and kind) of the first two cases, searched again (chapter 14)."""
+    df, meta = _table(key)
+    n = 0
+    for case in meta["parameters"]["cases"][:2]:
+        row = df[df.case == case["case"]].iloc[0]
+        r = min_stride_frequency(ModelParams(**case["params"]), case["model"])
+        _same_edge(r.omega, float(row.omega_min), 0.01)
+        assert r.edge.kind == row.edge_kind, (case["case"], r.edge.kind, row.edge_kind)
+        n += 1
+    return n
+
+
 CHECKS = {
     **{k: _sweep_rows for k in ("mass_sweep", "inertia_sweep", "stiffness_sweep",
                                 "leg_length_sweep", "hip_width_sweep", "random_models_seed1",
@@ -224,7 +237,7 @@ CHECKS = {
     "leg_mass_offset": _leg_mass_offset, "design": _design,
     "linear_branches": _linear_rows, "linear_convergence": _linear_rows,
     "linear_cohort_seed1": _linear_edges, "linear_scaling": _linear_edges,
-    "why_gains": _why_gains,
+    "why_gains": _why_gains, "edge_margins": _edge_margins,
 }
 
 COMMITTED = sorted(p.stem for p in Path(DATA_DIR).glob("*.json") if not p.stem.endswith(".quick"))
