@@ -3,7 +3,7 @@ title: "frontal: minimum stride frequency for frontal-plane stability"
 author: the frontal team
 copyright: "2026"
 only_build_toc_files: true
-exclude_patterns: [_build, .venv, data, .pytest_cache, "**/.ipynb_checkpoints", README.md, benchmarks, tests]
+exclude_patterns: [_build, .venv, data, .pytest_cache, "**/.ipynb_checkpoints", README.md, benchmarks, tests, "book/_static"]
 
 execute:
   # jupyter-cache cannot see changes to frontal/ or data/, so always execute;
@@ -17,9 +17,26 @@ parse:
   myst_enable_extensions: [dollarmath, amsmath, colon_fence, deflist, substitution]
 
 sphinx:
+  extra_extensions:
+  - sphinx.ext.autodoc
+  - sphinx.ext.napoleon
+  - sphinxarg.ext
   config:
     html_show_copyright: false
     nb_merge_streams: true
+    # Markdown that cells display (rerun boxes, generated paragraphs) is MyST, so
+    # admonitions and {download} links work there too
+    nb_render_markdown_format: myst
+    html_css_files: [frontal.css]
+    html_static_path: [book/_static]
+    autodoc_member_order: bysource
+    autodoc_typehints: description
+    autodoc_default_options:
+      members: true
+      undoc-members: false
+    napoleon_numpy_docstring: true
+    napoleon_google_docstring: false
+    suppress_warnings: [mystnb.unknown_mime_type]
 
 html:
   use_issues_button: false

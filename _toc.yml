@@ -14,3 +14,6 @@ chapters:
 - file: book/11_active
 - file: book/12_stability_maps
 - file: book/13_design
+- file: book/conventions
+- file: book/claims_list
+- file: book/api

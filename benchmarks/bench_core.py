@@ -1,4 +1,4 @@
-"""Core timings: the numba engine against the SciPy routes (issue 5).
+"""Core timings: the numba engine against the SciPy routes (targets below).
 
 Run from the repository root::
 
@@ -314,7 +314,7 @@ def main(argv=None):
                 print(f"=== (c) extended model: failed, skipped: {type(exc).__name__}: {exc} ===\n")
     out.update(section_memory(args.quick))
 
-    print("=== summary against the issue's targets (fixed hip, BENCHMARK params) ===")
+    print("=== summary against the speed targets (fixed hip, BENCHMARK params) ===")
     e = out["search_engine"]
     checks = [
         ("min_stride_frequency, engine, one core", fmt_t(e), "< 0.2 s", e < 0.2),

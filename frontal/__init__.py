@@ -2,7 +2,7 @@
 
 Reproduces Karunanayaka & Rezazadeh, "Estimation of Minimum Stride Frequency
 for the Frontal Plane Stability of Bipedal Systems". Conventions:
-``shared/MODEL_NOTES.md`` (summarised in the book's Models chapter).
+the book appendix "Modelling conventions" (``book/conventions.md``).
 """
 import types
 

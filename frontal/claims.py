@@ -4,8 +4,9 @@ A chapter that tests a claim calls :func:`record` with one row per claim id
 (the paper's value, ours, the difference, a verdict and the criterion used);
 rows go to ``data/claims.csv`` (``data/claims.quick.csv`` for quick runs, so
 CI never overwrites the full results). :func:`ledger` joins them with the
-list of claims (``shared/CLAIMS.md``); a claim without a row is "not yet
-computed". Nothing in the ledger is typed by hand.
+list of claims, :data:`CLAIMS` (rendered in the book's appendix "The paper's
+claims", ``book/claims_list.md``, by :func:`claims_list_markdown`); a claim
+without a row is "not yet computed". Nothing in the ledger is typed by hand.
 
 Verdicts: ``reproduced`` (our number meets the paper's statement),
 ``partly`` (same direction or order of magnitude, but outside the stated
@@ -43,7 +44,101 @@ CLAIMS = [
     ("C18", "active", "extended with stance PD: about 15 % better than the controlled fixed hip, short of the fixed ankle", "≈ 15 %"),
     ("C19", "active", "gains above the human quasi-stiffness range often destabilise all models", "trend"),
 ]
-"""(id, section, claim, paper's figure), as in ``shared/CLAIMS.md``."""
+"""(id, section, claim, paper's figure): every checkable claim of the paper."""
+
+SHORT = {
+    "C1": "ω_s,min falls with mass, nonlinearly",
+    "C2": "torso roll inertia changes little",
+    "C3": "doubling k raises ω_s,min 30–40 %",
+    "C4": "hip-width sensitivity at ω_n = 11 rad/s",
+    "C5": "hip-width sensitivity at ω_n = 14 rad/s",
+    "C6": "fixed ankle: sensitive at narrow hips",
+    "C7": "threshold width, fixed hip above fixed ankle",
+    "C8": "threshold fit, eq. 3",
+    "C9": "leg length changes ω_s,min little",
+    "C10": "ω_s,min linear in ω_n over random models",
+    "C11": "equal ω_n gives equal ω_s,min",
+    "C12": "dimensionless fit, eqs. 4–5",
+    "C13": "eq. 5 within 1 rad/s on fresh models",
+    "C14": "fixed ankle and fixed hip within 1 %",
+    "C15": "extended model close to the simple ones",
+    "C16": "stance-ankle PD helps the fixed hip < 1 %",
+    "C17": "stance-hip PD lowers fixed ankle ≈ 85 %",
+    "C18": "extended with PD ≈ 15 % better than fixed hip",
+    "C19": "high gains destabilise",
+}
+"""A short title per claim, for the compact ledger."""
+
+PAPER_SECTION = {
+    "mass": "Effect of mass and inertia", "inertia": "Effect of mass and inertia",
+    "stiffness": "Effect of leg stiffness", "hip width": "Effect of hip width",
+    "threshold": "Effect of hip width", "leg length": "Effect of maximum resting leg length",
+    "natural frequency": "Effect of natural frequency",
+    "prediction": "Minimum stride frequency prediction for feedforward stability",
+    "extended": "Comparison with the extended model",
+    "active": "Combination with active stance phase control",
+}
+"""The paper's section for each claim's ``section``."""
+
+TESTED_IN = {
+    "C1": "03_mass_inertia", "C2": "03_mass_inertia", "C3": "04_stiffness",
+    "C4": "05_hip_width", "C5": "05_hip_width", "C6": "05_hip_width", "C7": "05_hip_width",
+    "C8": "05_hip_width", "C9": "06_leg_length", "C10": "07_natural_frequency",
+    "C11": "07_natural_frequency", "C12": "08_prediction", "C13": "08_prediction",
+    "C14": "10_extended", "C15": "10_extended", "C16": "11_active", "C17": "11_active",
+    "C18": "11_active", "C19": "11_active",
+}
+"""The chapter (notebook stem) whose section ``claim-cN`` tests each claim."""
+
+
+def anchor(cid: str) -> str:
+    """The HTML id of the section that tests claim ``cid`` (``"claim-c1"``)."""
+    return f"claim-{cid.lower()}"
+
+
+def claims_list_markdown() -> str:
+    """The book's appendix page listing the claims (``book/claims_list.md``), from :data:`CLAIMS`."""
+    out = ["(claims-list)=", "# The paper's claims", "",
+           "Every quantitative or checkable claim of the paper, with the id the claims",
+           "ledger of the [first page](01_introduction.ipynb) uses. Per id, the ledger gives",
+           "the paper's value, ours, the difference, a verdict (reproduced / partly / not /",
+           "not yet computed), the criterion that decided it, and a link to the section that",
+           "tests it. A claim is never dropped for disagreeing.", "",
+           "This page is generated from `frontal.claims.CLAIMS` by",
+           "`frontal.claims.claims_list_markdown()`; a test keeps the two equal.", ""]
+    titles = chapter_titles()
+    for cid, section, text, paper in CLAIMS:
+        ch = TESTED_IN[cid]
+        first = text[0].upper() if text[0].isascii() else text[0]
+        out += [f"({cid.lower()})=", f"## {cid}: {SHORT[cid]}", "",
+                f"{first}{text[1:]}.", "",
+                f"- paper's figure: {paper}",
+                f"- paper's section: *{PAPER_SECTION[section]}*",
+                f"- tested in: {{ref}}`{titles.get(ch, ch)} <{anchor(cid)}>`", ""]
+    return "\n".join(out)
+
+
+def chapter_titles(book_dir=None) -> dict:
+    """``{notebook stem: its first '# ' heading}`` for the chapters under ``book/``."""
+    import json
+    from pathlib import Path
+
+    book_dir = Path(book_dir) if book_dir else Path(__file__).resolve().parent.parent / "book"
+    out = {}
+    for nb in sorted(book_dir.glob("*.ipynb")):
+        try:
+            cells = json.loads(nb.read_text())["cells"]
+        except (OSError, ValueError, KeyError):
+            continue
+        for c in cells:
+            if c.get("cell_type") != "markdown":
+                continue
+            heads = [ln[2:].strip() for ln in "".join(c["source"]).splitlines()
+                     if ln.startswith("# ")]
+            if heads:
+                out[nb.stem] = heads[0]
+                break
+    return out
 
 CLAIM_IDS = [c[0] for c in CLAIMS]
 COLUMNS = ["id", "paper", "ours", "difference", "verdict", "criterion", "chapter"]
@@ -106,6 +201,86 @@ def ledger(quick: bool = False, directory=None) -> pd.DataFrame:
                          "ours": "—", "difference": "—", "verdict": "not yet computed",
                          "criterion": "", "chapter": ""})
     return pd.DataFrame(rows)
+
+
+BADGE_COLORS = {"reproduced": ("#1e7b34", "#ffffff"), "partly": ("#f3c623", "#1a1a1a"),
+                "not": ("#b3261e", "#ffffff"), "not yet computed": ("#9e9e9e", "#ffffff")}
+"""(background, text) colour of each verdict badge."""
+
+
+def badge(verdict: str) -> str:
+    """An HTML badge for a verdict."""
+    import html
+
+    bg, fg = BADGE_COLORS.get(verdict, ("#9e9e9e", "#ffffff"))
+    return (f'<span class="verdict verdict-{verdict.replace(" ", "-")}" style="background:{bg};'
+            f'color:{fg};border-radius:0.8em;padding:0.1em 0.6em;white-space:nowrap;'
+            f'font-size:0.85em">{html.escape(verdict)}</span>')
+
+
+def short_text(text: str, limit: int = 70) -> str:
+    """The first clause of ``text`` (up to the first "; "), cut at a word before ``limit``."""
+    t = str(text).split("; ")[0].strip()
+    if len(t) <= limit:
+        return t
+    cut = t[:limit].rsplit(" ", 1)[0].rstrip(",:;(")
+    return cut + " …"
+
+
+def compact(df: pd.DataFrame | None = None, quick: bool = False, directory=None) -> str:
+    """The compact ledger as an HTML table (for the book's first page).
+
+    One row per claim: id (linked to the claims list), a short claim, the paper's
+    figure, ours (first clause), a verdict badge and a link to the section that
+    tests it. The full claim, our full result, the difference and the criterion
+    are in a dropdown under the short claim.
+    """
+    import html
+
+    led = ledger(quick, directory) if df is None else df
+    e = html.escape
+    titles = chapter_titles()
+    rows = []
+    for r in led.itertuples():
+        ch = r.chapter or TESTED_IN.get(r.id, "")
+        link = (f'<a href="{ch}.html#{anchor(r.id)}">{e(titles.get(ch, ch))}</a>'
+                if ch else "")
+        details = (f"<details><summary>{e(SHORT.get(r.id, r.claim))}</summary>"
+                   f"<p><b>Claim.</b> {e(r.claim)}</p><p><b>Ours.</b> {e(r.ours)}</p>"
+                   f"<p><b>Difference.</b> {e(r.difference)}</p>"
+                   f"<p><b>Criterion.</b> {e(r.criterion or '—')}</p></details>")
+        rows.append(f'<tr><td><a href="claims_list.html#{r.id.lower()}">{r.id}</a></td>'
+                    f"<td>{details}</td><td>{e(r.paper)}</td><td>{e(short_text(r.ours))}</td>"
+                    f"<td>{badge(r.verdict)}</td><td>{link}</td></tr>")
+    head = ("<thead><tr><th>id</th><th>claim (click for the full text and the criterion)</th>"
+            "<th>paper</th><th>ours</th><th>verdict</th><th>tested in</th></tr></thead>")
+    return ('<table class="ledger table" style="font-size:0.85em">' + head + "<tbody>"
+            + "".join(rows) + "</tbody></table>")
+
+
+def summary(df: pd.DataFrame | None = None, quick: bool = False, directory=None) -> str:
+    """A paragraph (Markdown) saying which claims hold and which do not, from the ledger."""
+    led = ledger(quick, directory) if df is None else df
+    groups = {v: led[led.verdict == v] for v in VERDICTS}
+
+    def names(g):
+        return "; ".join(f"{r.id} ({SHORT.get(r.id, r.claim)})" for r in g.itertuples())
+
+    n = len(led)
+    parts = [f"Of the paper's {n} claims, {len(groups['reproduced'])} are reproduced, "
+             f"{len(groups['partly'])} partly and {len(groups['not'])} not"]
+    if len(groups["not yet computed"]):
+        parts[0] += f"; {len(groups['not yet computed'])} are not yet computed"
+    parts[0] += "."
+    if len(groups["reproduced"]):
+        parts.append(f"**Holds:** {names(groups['reproduced'])}.")
+    if len(groups["partly"]):
+        parts.append(f"**Holds in part:** {names(groups['partly'])}.")
+    if len(groups["not"]):
+        parts.append(f"**Does not hold here:** {names(groups['not'])}.")
+    if len(groups["not yet computed"]):
+        parts.append(f"**Not yet computed:** {names(groups['not yet computed'])}.")
+    return " ".join(parts)
 
 
 def styled(df: pd.DataFrame):

@@ -1,6 +1,6 @@
 """Symmetric periodic orbits and their Poincare multipliers.
 
-Section (MODEL_NOTES): the clock time at which the swing leg is at mid-swing
+Section (book/conventions.md): the clock time at which the swing leg is at mid-swing
 (phase s/2), in single support. The map is P = mirror o flow over T/2; the
 mirror is applied by the model's reset at the stance switch, so a fixed point
 of P is the symmetric period-one cycle.

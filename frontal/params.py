@@ -1,7 +1,7 @@
 """Model parameters: one frozen, validated dataclass in SI units.
 
 The conventions (neutral-length profile, damping, torso offset) follow
-``shared/MODEL_NOTES.md``; the defaults are the paper's fixed values
+the modelling conventions (book appendix, ``book/conventions.md``); the defaults are the paper's fixed values
 (damping ratio 0.1, retraction 1/5 of l0, torso offset 0.2 m).
 """
 from __future__ import annotations
@@ -186,7 +186,7 @@ class ModelParams:
 
 
 BENCHMARK = ModelParams(mass=80.0, stiffness=10_000.0, leg_length=0.9, hip_width=0.45)
-"""The benchmark parameter set of the issues: m = 80 kg, k = 10 kN/m, l0 = 0.9 m, w = 0.45 m."""
+"""The benchmark robot used throughout the book: m = 80 kg, k = 10 kN/m, l0 = 0.9 m, w = 0.45 m."""
 
 
 def check_omega(omega, name="omega") -> float:

@@ -190,3 +190,65 @@ def multiplier_plot(ax, branches, models=("fixed_hip", "fixed_ankle")):
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     return ax
+
+
+def claims_panel(ax, ledger):
+    """The claims C1–C19 as coloured tiles by verdict (the book's first figure, right panel)."""
+    from matplotlib.patches import Patch, Rectangle
+
+    from .claims import BADGE_COLORS, SHORT, VERDICTS
+
+    n = len(ledger)
+    for i, r in enumerate(ledger.itertuples()):
+        y = n - 1 - i
+        bg, fg = BADGE_COLORS.get(r.verdict, ("#9e9e9e", "#ffffff"))
+        ax.add_patch(Rectangle((0, y + 0.08), 1, 0.84, color=bg))
+        ax.text(0.04, y + 0.5, f"{r.id}  {SHORT.get(r.id, '')}", va="center", ha="left",
+                fontsize=8, color=fg)
+    ax.set_xlim(0, 1)
+    ax.set_ylim(0, n)
+    ax.set_xticks([])
+    ax.set_yticks([])
+    for sp in ax.spines.values():
+        sp.set_visible(False)
+    counts = ledger.verdict.value_counts()
+    ax.legend(handles=[Patch(color=BADGE_COLORS[v][0], label=f"{v} ({int(counts.get(v, 0))})")
+                       for v in VERDICTS if counts.get(v, 0)],
+              loc="upper center", bbox_to_anchor=(0.5, 0.0), ncol=2, fontsize=8, frameon=False)
+    ax.set_title("(b) the paper's claims, by verdict", fontsize=10)
+    return ax
+
+
+def at_a_glance(branches, ledger, params, path=None):
+    """The book's first figure: (a) the benchmark's largest multiplier against stride
+    frequency, with our ω_s,min and the paper's eq. 5 prediction; (b) the claims by verdict.
+
+    Saved to ``path`` (PNG, no time stamp in the file) when given.
+    """
+    import matplotlib.pyplot as plt
+
+    from .predict import min_stride_frequency as eq5
+
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.8), gridspec_kw={"width_ratios": [1.5, 1]})
+    multiplier_plot(a, branches)
+    pred = float(eq5(params))
+    a.axvline(pred, color="g", ls=":", lw=1.5, label=rf"paper eq. 5: $\omega_n+\omega_p$ = {pred:.2f} rad/s")
+    for m in ("fixed_hip", "fixed_ankle"):
+        om = branches[branches.model == m].omega_min
+        if len(om) and np.isfinite(om.iloc[0]):
+            a.plot([], [], "--", color=MODEL_COLORS[m], lw=0.8,
+                   label=rf"ours, {MODEL_LABELS[m]}: $\omega_{{s,\min}}$ = {om.iloc[0]:.2f} rad/s")
+    a.legend(fontsize=7, loc="upper right")
+    lo, hi = a.get_ylim()
+    a.set_ylim(max(lo, 0.0), min(hi, 1.6))
+    a.set_title(f"(a) stability against stride frequency: m = {params.mass:g} kg, "
+                f"k = {params.stiffness / 1e3:g} kN/m,\n$l_0$ = {params.leg_length:g} m, "
+                f"w = {params.hip_width:g} m (stable below the line at 1)", fontsize=10)
+    claims_panel(b, ledger)
+    fig.tight_layout()
+    if path is not None:
+        from pathlib import Path
+
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=110, metadata={"Software": None})
+    return fig

@@ -17,6 +17,8 @@ import sys
 import time
 from pathlib import Path
 
+from .rerun import record_run_time
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
@@ -111,7 +113,10 @@ def main(argv=None) -> int:
         print(f"[reproduce] {nb.relative_to(ROOT)} (recompute={a.recompute}, quick={a.quick})",
               flush=True)
         run_chapter(nb, Path(a.output), recompute=a.recompute, quick=a.quick)
-        print(f"[reproduce]   done in {time.perf_counter() - t0:.0f} s", flush=True)
+        dt = time.perf_counter() - t0
+        print(f"[reproduce]   done in {dt:.0f} s", flush=True)
+        # the chapters' rerun boxes quote these wall times (book/run_times.json)
+        record_run_time(nb.stem, "quick" if a.quick else "recompute" if a.recompute else "cached", dt)
     if a.no_build:
         return 0
     print("[reproduce] jupyter-book build .", flush=True)

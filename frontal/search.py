@@ -1,6 +1,6 @@
 """Minimum stride frequency (continuation) and minimum hip width (bisection).
 
-MODEL_NOTES: follow the cycle from a high frequency downwards, each solve
+Conventions (book/conventions.md): follow the cycle from a high frequency downwards, each solve
 warm-started from the previous one; omega_s,min is the lower edge of the
 first stable interval met on the way down, refined to 0.01 rad/s or better.
 """

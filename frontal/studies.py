@@ -295,7 +295,7 @@ VARIANTS = {
     "torso offset 0.1 m": {"torso_offset": 0.1},
     "torso offset 0.3 m": {"torso_offset": 0.3},
 }
-"""One change at a time from the baseline conventions (MODEL_NOTES)."""
+"""One change at a time from the baseline conventions (book/conventions.md)."""
 
 
 def convention_sensitivity(base: ModelParams, variants=VARIANTS, omega_ns=(11.0, 16.0),

@@ -2,7 +2,7 @@
 "Comparison with the extended model" (C14, C15) and "Active stance control"
 (C16-C19). The comparisons themselves are :mod:`frontal.studies_extended`.
 
-Verdicts use ``omega_min`` as MODEL_NOTES defines it (lower edge of the first
+Verdicts use ``omega_min`` as the search reports it (lower edge of the first
 stable interval met on the way down); the lowest stable band is shown beside
 it in the chapters.
 """

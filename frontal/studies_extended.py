@@ -6,7 +6,7 @@ passive or with the paper's active stance control, and returns one DataFrame
 row per (set, model). Two numbers are reported per row:
 
 ``omega_min``
-    MODEL_NOTES' definition: the lower edge of the *first* stable interval
+    the first-band definition: the lower edge of the *first* stable interval
     met on the way down from omega_max (:func:`frontal.search.min_stride_frequency`).
 ``omega_min_lowest``
     the lower edge of the lowest stable interval found by restarting the
@@ -37,7 +37,7 @@ PARAM_SETS = {
 
 Hip widths are at least 1.25 x the paper's eq. 3 threshold 4 sqrt(l_eq)/omega_n
 (0.36, 0.32, 0.32 (x1.6), 0.39 (x1.3) m for the last four; benchmark 0.45 m is
-the issues' fixed set); :func:`compare_models` can also report this
+the benchmark robot's width); :func:`compare_models` can also report this
 implementation's fixed-hip threshold (``hip_threshold=True``)."""
 
 MODELS = ("fixed_hip", "fixed_ankle", "extended")
@@ -97,7 +97,7 @@ def compare_models(param_sets=None, active=False, models=MODELS, all_bands=True,
     Returns
     -------
     pandas.DataFrame
-        One row per (set, model): ``omega_min`` (rad/s, first band, MODEL_NOTES
+        One row per (set, model): ``omega_min`` (rad/s, first band met from above
         rule), ``crossing``, ``reason``, ``upper_edge``, ``omega_min_lowest``,
         ``bands`` (text), ``rel_to_fixed_hip`` (omega_min / fixed hip's - 1),
         ``rel_lowest_to_fixed_hip``, ``omega_pred`` = omega_n + omega_p (paper
@@ -154,7 +154,7 @@ def extended_sensitivity(params=BENCHMARK, offsets=(0.2, 0.3, 0.4),
                          swing_gains=(300.0, 400.0, 500.0)) -> pd.DataFrame:
     """Effect of the leg-mass offset l_m and the swing-hip K_P on the extended model.
 
-    MODEL_NOTES asks to show the effect of the chosen l_m; the paper gives
+    The modelling conventions fix l_m = 0.3 m and call for its effect to be shown; the paper gives
     K_P only as a range (300-500 N m/rad). One row per case with the
     first-band and lowest-band omega_min (rad/s) and the bands.
     Benchmark (computed): l_m 0.2 / 0.3 / 0.4 m -> lowest edge 13.65 / 14.35 /

@@ -16,7 +16,7 @@ MAP_MODELS = ("fixed_hip", "fixed_ankle")
 DESIGN_SETS = {
     # name: (parameters, where they come from)
     "paper benchmark": (dict(mass=80.0, stiffness=10_000.0, leg_length=0.9, hip_width=0.45),
-                        "the issues' benchmark set, inside the paper's Table I ranges"),
+                        "the book's benchmark robot, inside the paper's Table I ranges"),
     "adult human": (dict(mass=75.0, stiffness=15_000.0, leg_length=0.95, hip_width=0.20),
                     "75 kg adult; k = 15 kN/m inside the 6-20 kN/m walking range the paper "
                     "takes from Geyer et al. (2006); hip-joint centres about 0.2 m apart"),
