@@ -21,6 +21,8 @@ book: $(VENV)/.installed
 
 test: $(VENV)/.installed
 	$(PY) -m pytest -q
+	# every chapter against the committed caches, as a reader's kernel runs it (< 2 min)
+	$(PY) -m pytest -q -p no:cacheprovider --nbval-lax book/
 
 bench: $(VENV)/.installed
 	$(PY) benchmarks/bench_core.py

@@ -140,9 +140,12 @@ def model_panels(df, x, xlabel, by="curve", models=("fixed_hip", "fixed_ankle"),
     return fig
 
 
-def animate(traj, frames=40, interval=60, figsize=(4.2, 3.6), dpi=70):
-    """A small matplotlib animation of a :class:`frontal.simulate.Trajectory` stick figure.
+def animate(traj, frames=40, interval=60, figsize=(8.0, 5.2), dpi=80, zoom=True):
+    """A matplotlib animation of a :class:`frontal.simulate.Trajectory` stick figure.
 
+    Drawn to true scale (nothing exaggerated). With ``zoom``, a second panel
+    follows the torso with the lateral axis stretched, so the sway of a few
+    centimetres is visible; the torso's path so far is traced in both panels.
     Returns a ``FuncAnimation``; ``anim.to_jshtml()`` embeds it in a page.
     """
     import matplotlib.pyplot as plt
@@ -154,20 +157,47 @@ def animate(traj, frames=40, interval=60, figsize=(4.2, 3.6), dpi=70):
     idx = np.searchsorted(t, ts).clip(0, len(t) - 1)
     allx = np.concatenate([v[:, 0] for v in pts.values()])
     ally = np.concatenate([v[:, 1] for v in pts.values()])
-    fig, ax = plt.subplots(figsize=figsize, dpi=dpi)
+    torso = pts["torso"]
+    if zoom:
+        fig, (ax, az) = plt.subplots(1, 2, figsize=figsize, dpi=dpi,
+                                     gridspec_kw={"width_ratios": [1.3, 1]})
+    else:
+        fig, ax = plt.subplots(figsize=figsize, dpi=dpi)
+        az = None
     pad = 0.1
+    tx0, tx1 = torso[:, 0].min(), torso[:, 0].max()
+    ty0, ty1 = torso[:, 1].min(), torso[:, 1].max()
+    sx = max(tx1 - tx0, 1e-3)
+    sy = max(ty1 - ty0, 1e-3)
+    name = MODEL_LABELS.get(traj.model, traj.model)
 
     def frame(j):
-        ax.cla()
         i = idx[j]
+        ax.cla()
         draw_points(ax, {k: tuple(v[i]) for k, v in pts.items()})
+        ax.plot(torso[: i + 1, 0], torso[: i + 1, 1], "-", color="C3", lw=1, label="torso path")
         ax.axhline(0, color="0.5", lw=1)
         ax.set_xlim(allx.min() - pad, allx.max() + pad)
         ax.set_ylim(-0.05, ally.max() + pad)
         ax.set_aspect("equal")
         ax.set_xlabel("lateral position x (m)")
         ax.set_ylabel("height y (m)")
-        ax.set_title(f"{MODEL_LABELS.get(traj.model, traj.model)}, t = {t[i]:.2f} s", fontsize=9)
+        ax.legend(fontsize=8, loc="lower right")
+        ax.set_title(f"{name}, t = {t[i]:.2f} s (true scale)", fontsize=10)
+        if az is not None:
+            az.cla()
+            az.plot(torso[: i + 1, 0] * 100, torso[: i + 1, 1] * 100, "-", color="C3", lw=1,
+                    label="torso path")
+            az.plot([torso[i, 0] * 100], [torso[i, 1] * 100], "o", color="k", ms=10,
+                    label="torso mass")
+            az.set_xlim(100 * (tx0 - 0.15 * sx), 100 * (tx1 + 0.15 * sx))
+            az.set_ylim(100 * (ty0 - 0.15 * sy), 100 * (ty1 + 0.15 * sy))
+            az.set_xlabel("torso x (cm)")
+            az.set_ylabel("torso y (cm)")
+            az.grid(alpha=0.3)
+            az.legend(fontsize=8, loc="upper right")
+            az.set_title("torso, zoomed (axes not to scale)", fontsize=10)
+        fig.tight_layout()
         return []
 
     anim = FuncAnimation(fig, frame, frames=frames, interval=interval, blit=False)
@@ -238,7 +268,7 @@ def at_a_glance(branches, ledger, params, path=None):
         if len(om) and np.isfinite(om.iloc[0]):
             a.plot([], [], "--", color=MODEL_COLORS[m], lw=0.8,
                    label=rf"ours, {MODEL_LABELS[m]}: $\omega_{{s,\min}}$ = {om.iloc[0]:.2f} rad/s")
-    a.legend(fontsize=7, loc="upper right")
+    a.legend(fontsize=7, loc="center right")
     lo, hi = a.get_ylim()
     a.set_ylim(max(lo, 0.0), min(hi, 1.6))
     a.set_title(f"(a) stability against stride frequency: m = {params.mass:g} kg, "

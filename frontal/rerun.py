@@ -30,6 +30,8 @@ RUN_TIMES = ROOT / "book" / "run_times.json"
 def _duration(s: float) -> str:
     if s is None or not math.isfinite(s):
         return "not measured"
+    if s < 1:
+        return "under 1 s"
     if s < 90:
         return f"{s:.0f} s"
     if s < 5400:
@@ -115,7 +117,8 @@ def rerun_box(chapter: str, entries, meanings: dict | None = None, quick: bool =
     entries = [e for e in entries if e is not None]
     meanings = {**PARAMETER_MEANINGS, **(meanings or {})}
     defaults = _defaults(chapter)
-    params = " ".join(f"-p {k} {v}" for k, v in defaults.items() if k not in ("recompute", "quick"))
+    params = " ".join(f"-p {k} {v}" for k, v in defaults.items()
+                      if k not in ("recompute", "quick") and v != "None")
     cmd = (f"papermill book/{chapter}.ipynb out.ipynb -p recompute True -p quick False"
            + (f" {params}" if params else ""))
     rows = "\n".join(f"| `{k}` | `{v}` | {meanings.get(k, '')} |" for k, v in defaults.items())
@@ -123,24 +126,21 @@ def rerun_box(chapter: str, entries, meanings: dict | None = None, quick: bool =
     dates = sorted({e.meta.get("date", "")[:10] for e in entries if e.meta.get("date")})
     times = run_times(chapter)
     if quick:
-        quick_s = computed
+        time_lines = [f"This quick run's results took {_duration(computed)} to compute"]
     else:
-        quick_s = times.get("quick", {}).get("seconds", math.nan)
-    full_line = (f"computing its results took {_duration(computed)} in all "
-                 f"({', '.join(dates) or 'date not recorded'}; the run times recorded with "
-                 f"the caches)" if entries else "it computes nothing heavy")
-    if quick:
-        full_line = f"this is a quick run: its small grids took {_duration(computed)}"
-    quick_line = f"a quick run (`-p quick True`) takes {_duration(quick_s)}"
-    if "quick" in times and not quick:
-        quick_line += f" (measured {times['quick']['date']})"
-    cached = times.get("cached", {}).get("seconds")
-    cached_line = (f"; reading the committed caches, the chapter runs in {_duration(cached)}"
-                   if cached is not None and not quick else "")
+        time_lines = [f"Full run: computing its results takes {_duration(computed)} "
+                      f"(the run times recorded with its caches, {', '.join(dates) or 'undated'})"
+                      if entries else "Full run: nothing heavy to compute"]
+        q = times.get("quick")
+        time_lines.append(f"quick run: {_duration(q['seconds'])} for the whole chapter "
+                          f"(measured {q['date']})" if q else "quick run: not measured yet")
+        c = times.get("cached")
+        if c:
+            time_lines.append(f"reading the committed caches: {_duration(c['seconds'])}")
     book_dir = ROOT / "book"
     csvs = ", ".join(_csv_link(getattr(e, "path", None) or _table_path(e), book_dir)
                      for e in entries)
-    where = (f"Results go to `data/` (or `$FRONTAL_DATA`) as `<key>.csv` plus `<key>.json` "
+    where = (f"`data/` (or `$FRONTAL_DATA`) as `<key>.csv` plus `<key>.json` "
              f"(parameters, version, commit, date, run time); quick runs use `<key>.quick.*`, "
              f"so they never overwrite the full results.")
     body = [
@@ -159,9 +159,9 @@ def rerun_box(chapter: str, entries, meanings: dict | None = None, quick: bool =
         "|---|---|---|",
         rows,
         "",
-        f"**Time.** On the project's 2-core machine, {full_line}; {quick_line}{cached_line}.",
+        f"**Time** (the project's 2-core machine). {'; '.join(time_lines)}.",
         "",
-        f"**Where the results go.** {where}",
+        f"**Results** go to {where}",
         "",
     ]
     if csvs:

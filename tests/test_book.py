@@ -47,6 +47,10 @@ def built_book(tmp_path_factory):
             os.environ.pop("FRONTAL_DATA", None)
         else:
             os.environ["FRONTAL_DATA"] = old
+    if (ROOT / "book" / "_static").exists():
+        shutil.copytree(ROOT / "book" / "_static", tmp / "book" / "_static")
+    if (ROOT / "book" / "figures").exists():
+        shutil.copytree(ROOT / "book" / "figures", tmp / "book" / "figures")
     cfg = yaml.safe_load((ROOT / "_config.yml").read_text())
     cfg["execute"]["execute_notebooks"] = "off"  # already executed above
     (tmp / "_config.yml").write_text(yaml.safe_dump(cfg, sort_keys=False))
@@ -66,11 +70,15 @@ def test_every_chapter_built(built_book):
         assert page.exists(), f"missing page {page}"
 
 
+def _page(html, nb):
+    return (html / nb.relative_to(ROOT).with_suffix(".html")).read_text()
+
+
 def test_figures_embedded(built_book):
     chs, html = built_book
-    for nb in chs[1:]:  # the introduction has tables, not figures
-        text = (html / nb.relative_to(ROOT).with_suffix(".html")).read_text()
-        assert re.search(r"<img[^>]+src=", text), f"no figure in {nb.name}"
+    for nb in chs:
+        if nb.suffix == ".ipynb":
+            assert re.search(r"<img[^>]+src=", _page(html, nb)), f"no figure in {nb.name}"
 
 
 def test_claims_ledger_rendered(built_book):
@@ -80,6 +88,58 @@ def test_claims_ledger_rendered(built_book):
     for i in range(1, 20):
         assert f">C{i}<" in text, f"C{i} missing from the ledger"
     assert re.search(r">(reproduced|partly|not|not yet computed)<", text)
+
+
+# --- the built HTML as a reader sees it -----------------------------------
+def _soup(path):
+    from bs4 import BeautifulSoup
+
+    return BeautifulSoup(path.read_text(), "html.parser")
+
+
+def test_every_page_has_a_title(built_book):
+    chs, html = built_book
+    for nb in chs:
+        soup = _soup(html / nb.relative_to(ROOT).with_suffix(".html"))
+        h1 = soup.find("h1")
+        assert h1 is not None and h1.get_text(strip=True), f"{nb.name}: no <h1> title"
+        assert soup.title and soup.title.get_text(strip=True), f"{nb.name}: no <title>"
+
+
+def test_every_figure_has_alt_text(built_book):
+    chs, html = built_book
+    for nb in chs:
+        for img in _soup(html / nb.relative_to(ROOT).with_suffix(".html")).find_all("img"):
+            alt = (img.get("alt") or "").strip()
+            src = img.get("src", "")
+            if "logo" in " ".join(img.get("class", [])) or "_static" in src:
+                continue  # theme images
+            # myst-nb falls back to the file name when a cell gives no alt text
+            assert alt and not re.search(r"\.(png|jpe?g|svg)$", alt), \
+                f"{nb.name}: figure {src} has no alt text ({alt!r})"
+
+
+def test_ledger_links_resolve(built_book):
+    chs, html = built_book
+    page = html / chs[0].relative_to(ROOT).with_suffix(".html")
+    links = [a["href"] for a in _soup(page).select("table.ledger a[href]")]
+    assert len(links) >= 2 * 19, f"ledger has {len(links)} links"
+    for href in links:
+        target, _, frag = href.partition("#")
+        dest = (page.parent / target).resolve()
+        assert dest.exists(), f"ledger link {href}: no page {dest.name}"
+        if frag:
+            assert _soup(dest).find(id=frag) is not None, f"ledger link {href}: no #{frag}"
+
+
+def test_no_cell_holds_a_traceback(built_book):
+    chs, html = built_book
+    for nb in chs:
+        soup = _soup(html / nb.relative_to(ROOT).with_suffix(".html"))
+        for out in soup.select(".cell_output, .output"):
+            text = out.get_text(" ")
+            assert "Traceback (most recent call last)" not in text, f"traceback in {nb.name}"
+        assert not soup.select(".output.traceback, .output.error"), f"error output in {nb.name}"
 
 
 def test_glued_numbers_resolved(built_book):

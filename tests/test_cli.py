@@ -43,3 +43,4 @@ def test_bad_input_is_one_line_and_exit_2(args, word):
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and word in lines[0]
     assert "Traceback" not in r.stderr
+

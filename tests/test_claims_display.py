@@ -1,0 +1,70 @@
+"""The claims list page and the compact ledger the book's first page shows."""
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pandas as pd
+
+from frontal import claims, tables
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_claims_list_page_matches_the_claims():
+    """book/claims_list.md is generated from frontal.claims.CLAIMS and must not drift."""
+    page = ROOT / "book" / "claims_list.md"
+    assert page.read_text() == claims.claims_list_markdown(), (
+        "regenerate with: python -c \"from frontal import claims; "
+        "open('book/claims_list.md', 'w').write(claims.claims_list_markdown())\"")
+
+
+def test_every_claim_has_a_short_title_and_a_chapter():
+    ids = [c[0] for c in claims.CLAIMS]
+    assert set(claims.SHORT) == set(ids) == set(claims.TESTED_IN)
+    for cid, ch in claims.TESTED_IN.items():
+        nb = ROOT / "book" / f"{ch}.ipynb"
+        assert nb.exists(), f"{cid}: chapter {ch} missing"
+        assert f"({claims.anchor(cid)})=" in nb.read_text(), f"{cid}: no anchor in {ch}"
+
+
+def _ledger(verdicts):
+    rows = claims.ledger(directory="/nonexistent-frontal-dir")
+    rows["verdict"] = verdicts
+    rows["ours"] = ["a first clause; and a second one"] * len(rows)
+    return rows
+
+
+def test_compact_ledger_links_and_badges():
+    v = (["reproduced", "partly", "not", "not yet computed"] * 5)[:19]
+    html = claims.compact(_ledger(v))
+    assert html.count("<tr>") == 20  # header + 19 claims
+    for c in claims.CLAIM_IDS:
+        assert f'href="claims_list.html#{c.lower()}"' in html
+        assert f"#{claims.anchor(c)}\"" in html
+    assert html.count("verdict-not-yet-computed") == v.count("not yet computed")
+    assert "a second one" not in re.sub(r"<details>.*?</details>", "", html)  # only in the dropdown
+    assert "a second one" in html
+
+
+def test_summary_counts_follow_the_ledger():
+    v = ["reproduced"] * 3 + ["not"] * 16
+    text = claims.summary(_ledger(v))
+    assert text.startswith("Of the paper's 19 claims, 3 are reproduced, 0 partly and 16 not.")
+    assert "**Holds:** C1" in text and "Holds in part" not in text
+
+
+def test_short_text_cuts_at_a_word():
+    s = claims.short_text("word " * 40, limit=30)
+    assert len(s) <= 32 and s.endswith("…") and "wor …" not in s
+
+
+def test_table_rounds_flattens_and_names_units():
+    df = pd.DataFrame({"mass": [50.0, 60.0], "model": ["fixed_hip", "fixed_ankle"],
+                       "omega_min": [15.456353, float("nan")]})
+    piv = df.pivot_table(index="mass", columns="model", values="omega_min")
+    out = tables.flat(piv)
+    assert list(out.columns)[0] == "m (kg)"  # the index became a column with its unit
+    html = tables.table(df, digits=4).to_html()
+    assert "15.46" in html and "15.456353" not in html and "—" in html
+    assert "ω_s,min (rad/s)" in html and "fixed hip" in html
