@@ -140,9 +140,10 @@ def rerun_box(chapter: str, entries, meanings: dict | None = None, quick: bool =
     book_dir = ROOT / "book"
     csvs = ", ".join(_csv_link(getattr(e, "path", None) or _table_path(e), book_dir)
                      for e in entries)
-    where = (f"`data/` (or `$FRONTAL_DATA`) as `<key>.csv` plus `<key>.json` "
-             f"(parameters, version, commit, date, run time); quick runs use `<key>.quick.*`, "
-             f"so they never overwrite the full results.")
+    where = ("`data/` as `<key>.csv` plus `<key>.json` (parameters, code fingerprint, "
+             "version, commit, date, run time) on a full run; quick runs go to the untracked "
+             "`_build/quick-data/` (or to `$FRONTAL_DATA` when set), so they never overwrite "
+             "the committed results.")
     body = [
         ":::{admonition} Rerun this chapter",
         ":class: tip",
