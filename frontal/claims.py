@@ -278,14 +278,15 @@ def compact(df: pd.DataFrame | None = None, quick: bool = False, directory=None)
         link = (f'<a href="{ch}.html#{anchor(r.id)}">{e(titles.get(ch, ch))}</a>'
                 if ch else "")
         details = (f"<details><summary>{e(SHORT.get(r.id, r.claim))}</summary>"
-                   f"<p><b>Claim.</b> {e(r.claim)}</p><p><b>Ours.</b> {e(r.ours)}</p>"
+                   f"<p><b>Claim.</b> {e(r.claim)}</p><p><b>Paper.</b> {e(r.paper)}</p>"
+                   f"<p><b>Ours.</b> {e(r.ours)}</p>"
                    f"<p><b>Difference.</b> {e(r.difference)}</p>"
                    f"<p><b>Criterion.</b> {e(r.criterion or '—')}</p></details>")
         rows.append(f'<tr><td><a href="claims_list.html#{r.id.lower()}">{r.id}</a></td>'
-                    f"<td>{details}</td><td>{e(r.paper)}</td><td>{e(short_text(r.ours))}</td>"
-                    f"<td>{badge(r.verdict)}</td><td>{link}</td></tr>")
-    head = ("<thead><tr><th>id</th><th>claim (click for the full text and the criterion)</th>"
-            "<th>paper</th><th>ours</th><th>verdict</th><th>tested in</th></tr></thead>")
+                    f"<td>{badge(r.verdict)}</td><td>{details}</td><td>{e(r.paper)}</td>"
+                    f"<td>{e(short_text(r.ours))}</td><td>{link}</td></tr>")
+    head = ("<thead><tr><th>id</th><th>verdict</th><th>claim (click for the full text and "
+            "the criterion)</th><th>paper</th><th>ours</th><th>tested in</th></tr></thead>")
     return ('<table class="ledger table" style="font-size:0.85em">' + head + "<tbody>"
             + "".join(rows) + "</tbody></table>")
 

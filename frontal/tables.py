@@ -43,6 +43,16 @@ HEADERS = {
     "prediction": "eq. 5 (rad/s)",
     "leg_mass_offset": "l_m (m)",
     "factor": "K_P / paper's K_P",
+    "w_from": "w from (m)",
+    "w_to": "w to (m)",
+    "omega_from": "ω_s,min at w from (rad/s)",
+    "omega_to": "ω_s,min at w to (rad/s)",
+    "k_hat": "k̂ (−)",
+    "omega_hat": "ω̂_s,min (−)",
+    "found": "stable cycle found",
+    "reason": "reason",
+    "bands": "stable bands (rad/s)",
+    "sqrt_leq_over_rho": "√l_eq/ρ_min (√m/m)",
     "model": "model",
     "curve": "curve",
     "set": "set",
@@ -95,8 +105,11 @@ def _fmt(digits):
             if not math.isfinite(v):
                 return "—"
             r = round_sig(float(v), digits)
-            return f"{r:,.{max(0, digits - 1 - int(math.floor(math.log10(abs(r)))))}f}" \
-                if r != 0 else "0"
+            if r == 0:
+                return "0"
+            dec = max(0, digits - 1 - int(math.floor(math.log10(abs(r)))))
+            txt = f"{r:,.{dec}f}"
+            return txt.rstrip("0").rstrip(".") if "." in txt else txt
         return str(v).replace("_", " ") if isinstance(v, str) and v in _MODEL_WORDS else str(v)
     return f
 
