@@ -36,6 +36,7 @@ sphinx:
       undoc-members: false
     napoleon_numpy_docstring: true
     napoleon_google_docstring: false
+    napoleon_use_ivar: true
     suppress_warnings: [mystnb.unknown_mime_type]
 
 html:

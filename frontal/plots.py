@@ -140,7 +140,7 @@ def model_panels(df, x, xlabel, by="curve", models=("fixed_hip", "fixed_ankle"),
     return fig
 
 
-def animate(traj, frames=40, interval=60, figsize=(8.0, 5.2), dpi=80, zoom=True):
+def animate(traj, frames=40, interval=60, figsize=(10.0, 5.0), dpi=80, zoom=True):
     """A matplotlib animation of a :class:`frontal.simulate.Trajectory` stick figure.
 
     Drawn to true scale (nothing exaggerated). With ``zoom``, a second panel
@@ -282,3 +282,14 @@ def at_a_glance(branches, ledger, params, path=None):
         Path(path).parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(path, dpi=110, metadata={"Software": None})
     return fig
+
+
+def animation_html(anim, alt: str, caption: str | None = None) -> str:
+    """``anim.to_jshtml()`` with alt text on its frame image and an optional caption below."""
+    import html
+
+    page = anim.to_jshtml(default_mode="loop")
+    page = page.replace("<img id=", f'<img alt="{html.escape(alt)}" id=', 1)
+    if caption:
+        page += f'<p class="caption" style="font-size:0.9em">{caption}</p>'
+    return page
