@@ -160,7 +160,7 @@ def rerun_box(chapter: str, entries, meanings: dict | None = None, quick: bool =
         "|---|---|---|",
         rows,
         "",
-        f"**Time** (the project's 2-core machine). {'; '.join(time_lines)}.",
+        f"**Time** (measured on a 2-core machine). {'; '.join(time_lines)}.",
         "",
         f"**Results** go to {where}",
         "",
