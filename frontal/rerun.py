@@ -83,8 +83,8 @@ def _defaults(chapter: str) -> dict:
 
 
 PARAMETER_MEANINGS = {
-    "recompute": "recompute every result and overwrite the caches (`False`: read them)",
-    "quick": "small grids under separate `.quick` cache keys, for a fast check",
+    "recompute": "recompute the results and overwrite the caches",
+    "quick": "small grids, separate caches: a fast check",
 }
 
 
@@ -148,7 +148,7 @@ def rerun_box(chapter: str, entries, meanings: dict | None = None, quick: bool =
         ":::{admonition} Rerun this chapter",
         ":class: tip",
         "",
-        "With your own values (any parameter below can be set with `-p NAME VALUE`):",
+        "With your own values (`-p NAME VALUE` for any parameter below):",
         "",
         "```bash",
         cmd,
