@@ -157,9 +157,10 @@ INFRASTRUCTURE = ("frontal.cache", "frontal.validation", "frontal.reproduce", "f
 study part of a fingerprint."""
 
 
-def core_files() -> list[Path]:
-    """The source files of :data:`CORE_MODULES`, sorted by their path in the package."""
-    pkg = Path(__file__).resolve().parent
+def core_files(pkg=None) -> list[Path]:
+    """The source files of :data:`CORE_MODULES` in package directory ``pkg`` (default:
+    this package), sorted by their path inside the package."""
+    pkg = Path(pkg) if pkg is not None else Path(__file__).resolve().parent
     out = set()
     for m in CORE_MODULES:
         if m.endswith("/*"):
@@ -169,11 +170,11 @@ def core_files() -> list[Path]:
     return sorted(out, key=lambda p: p.relative_to(pkg).as_posix())
 
 
-def core_hash() -> str:
+def core_hash(pkg=None) -> str:
     """SHA-256 of the numerical core's sources (contents and package-relative paths)."""
-    pkg = Path(__file__).resolve().parent
+    pkg = Path(pkg) if pkg is not None else Path(__file__).resolve().parent
     h = hashlib.sha256()
-    for p in core_files():
+    for p in core_files(pkg):
         h.update(p.relative_to(pkg).as_posix().encode() + b"\0")
         h.update(p.read_bytes() + b"\0")
     return h.hexdigest()
@@ -187,8 +188,9 @@ def _core_module_names() -> set:
     return names
 
 
-def _referenced(fn, core) -> list:
-    """Package functions (outside the core) that ``fn``'s code refers to by name."""
+def _referenced(fn, core, home="frontal") -> list:
+    """Functions of the package (outside the core), or of the study's own module
+    ``home``, that ``fn``'s code refers to by name."""
     out = []
     codes = [fn.__code__]
     mod_globals = getattr(fn, "__globals__", {})
@@ -230,8 +232,8 @@ def _referenced(fn, core) -> list:
         if isinstance(obj, functools.partial):
             obj = obj.func
         mod = getattr(obj, "__module__", "") or ""
-        if inspect.isfunction(obj) and mod.startswith("frontal") and mod not in core \
-                and mod not in INFRASTRUCTURE:
+        if inspect.isfunction(obj) and (mod.startswith("frontal") or mod == home) \
+                and mod not in core and mod not in INFRASTRUCTURE:
             funcs.append(obj)
     return funcs
 
@@ -247,26 +249,30 @@ def study_function(compute: Callable):
 
 
 def study_hash(compute: Callable) -> tuple[str, str]:
-    """``(name, sha256)`` of the study function's source and of the package functions it calls."""
+    """``(name, sha256)`` of the study function's source and of the package functions it
+    calls (hashed in sorted order of their qualified names, so the hash is the same in
+    every process)."""
     core = _core_module_names()
     root = study_function(compute)
-    seen, todo, h = set(), [root], hashlib.sha256()
+    home = getattr(root, "__module__", "frontal")
+    sources, todo = {}, [root]
     if compute is not root and inspect.isfunction(compute):
         todo.append(compute)
     while todo:
         fn = todo.pop()
         ident = f"{getattr(fn, '__module__', '')}.{getattr(fn, '__qualname__', repr(fn))}"
-        if ident in seen:
+        if ident in sources:
             continue
-        seen.add(ident)
         try:
-            src = inspect.getsource(fn)
+            sources[ident] = inspect.getsource(fn)
         except (OSError, TypeError):
-            src = ident
-        h.update(ident.encode() + b"\0" + src.encode() + b"\0")
+            sources[ident] = ident
         if inspect.isfunction(fn):
-            todo.extend(_referenced(fn, core))
-    name = f"{getattr(root, '__module__', '')}.{getattr(root, '__qualname__', repr(root))}"
+            todo.extend(_referenced(fn, core, home))
+    h = hashlib.sha256()
+    for ident in sorted(sources):
+        h.update(ident.encode() + b"\0" + sources[ident].encode() + b"\0")
+    name = f"{home}.{getattr(root, '__qualname__', repr(root))}"
     return name, h.hexdigest()
 
 

@@ -208,15 +208,16 @@ def gains(model: str, control, known: tuple, extra_flags: tuple = ()) -> dict:
     if not isinstance(control, Mapping):
         raise ValueError(f"control for model {model!r} must be None or a dict with keys "
                          f"{', '.join(known + extra_flags)}, got {control!r}")
+    unknown = [k for k in control if k not in known and k not in extra_flags]
+    if unknown:
+        raise ValueError(f"unknown control key(s) {', '.join(map(repr, unknown))} for model "
+                         f"{model!r}; known keys: {', '.join(known + extra_flags)}")
     out = {}
     for k, v in control.items():
         if k in extra_flags:
             out[k] = flag(f"control[{k!r}]", v)
-        elif k in known:
-            out[k] = number(f"control[{k!r}] ({model})", v, 0, None)
         else:
-            raise ValueError(f"unknown control key {k!r} for model {model!r}; known keys: "
-                             f"{', '.join(known + extra_flags)}")
+            out[k] = number(f"control[{k!r}] ({model})", v, 0, None)
     return out
 
 
@@ -314,11 +315,17 @@ def check_orbit(params, model_name, omega_value, *, guess=None, method="newton",
     m.default_gains(params, control)
 
 
+RULES = ("lowest", "first")
+MAX_POINTS = 1_000_000
+
+
 def check_search(params, model_name, *, control=None, omega_max=None, omega_min=None, step=None,
-                 resolution=0.01, rtol=None, atol=None) -> dict:
+                 resolution=0.01, rtol=None, atol=None, rule=None, step_min=None,
+                 max_points=None) -> dict:
     """Validate a call of :func:`frontal.search.min_stride_frequency` (raises ``ValueError``).
 
-    Returns the scan options with their defaults filled in.
+    Returns the scan options with their defaults filled in. ``rule``,
+    ``step_min`` and ``max_points`` are checked when given.
     """
     model_params(params)
     m = model(model_name)
@@ -327,8 +334,16 @@ def check_search(params, model_name, *, control=None, omega_max=None, omega_min=
         from .search import default_omega_max
 
         omega_max = default_omega_max(params)
-    return search_options(omega_max=omega_max, omega_min=omega_min, step=step,
-                          resolution=resolution, rtol=rtol, atol=atol)
+    out = search_options(omega_max=omega_max, omega_min=omega_min, step=step,
+                         resolution=resolution, rtol=rtol, atol=atol)
+    if rule is not None:
+        out["rule"] = choice("rule", rule, RULES)
+    if step_min is not None:
+        out["step_min"] = number("step_min", step_min,
+                                 MIN_RELATIVE_RESOLUTION * out["omega_max"], out["step"])
+    if max_points is not None:
+        out["max_points"] = integer("max_points", max_points, 1, MAX_POINTS)
+    return out
 
 
 __all__ = ["number", "integer", "flag", "word_flag", "choice", "omega", "tolerances", "guess",
