@@ -68,3 +68,29 @@ def test_table_rounds_flattens_and_names_units():
     html = tables.table(df, digits=4).to_html()
     assert "15.46" in html and "15.456353" not in html and "—" in html
     assert "ω_s,min (rad/s)" in html and "fixed hip" in html
+
+
+def test_rerun_box_lists_every_parameter_and_its_tables(tmp_path):
+    """The box quotes the chapter's own parameters and defaults, the recorded run time and
+    links each cache's CSV; a parameter the chapter does not have is not offered."""
+    import json
+
+    from frontal import rerun
+    from frontal.cache import CacheEntry
+
+    entry = CacheEntry(pd.DataFrame({"a": [1]}), {"key": "mass_sweep", "format": "csv",
+                                                  "runtime_s": 125.0, "date": "2026-01-02T03:04:05"},
+                       hit=True)
+    box = rerun.rerun_box("07_natural_frequency", [entry], {"n_models": "cohort size"})
+    assert "papermill book/07_natural_frequency.ipynb" in box
+    assert "| `n_models` | `50` | cohort size |" in box and "| `seed` | `1` |" in box
+    assert "2 min" in box and "2026-01-02" in box  # 125 s from the cache record
+    assert "mass_sweep.csv" in box
+    assert "strides" not in box
+    times = tmp_path / "t.json"
+    rerun.record_run_time("07_natural_frequency", "quick", 12.3, path=times)
+    assert json.loads(times.read_text())["07_natural_frequency"]["quick"]["seconds"] == 12.3
+    import pytest
+
+    with pytest.raises(ValueError, match="mode"):
+        rerun.record_run_time("x", "fast", 1.0, path=times)
