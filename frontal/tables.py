@@ -80,7 +80,7 @@ def header(name) -> str:
 
 def _label(v) -> str:
     if isinstance(v, str):
-        return v.replace("_", " ")
+        return v.replace("_", " ") if v.isidentifier() else v
     if isinstance(v, float):
         return f"{v:g}"
     return str(v)
@@ -117,9 +117,26 @@ def _fmt(digits):
 _MODEL_WORDS = {"fixed_hip", "fixed_ankle", "extended"}
 
 
+def _level_label(name, value) -> str:
+    """A column-level value with its quantity: ``omega_n_target``, 11 -> "ω_n = 11 rad/s"."""
+    import re
+
+    h = HEADERS.get(str(name)) if name is not None else None
+    m = re.fullmatch(r"(.+?) \((.+)\)", h or "")
+    if m and isinstance(value, numbers.Real) and not isinstance(value, bool):
+        unit = m.group(2)
+        return f"{m.group(1)} = {value:g}" + ("" if unit in ("−", "-") else f" {unit}")
+    return _label(value)
+
+
 def flat(df: pd.DataFrame) -> pd.DataFrame:
     """``df`` with a meaningful index moved into columns and readable column headers."""
     out = df.copy()
+    if isinstance(out.columns, pd.MultiIndex) and any(n is not None for n in out.columns.names):
+        names = out.columns.names
+        out.columns = pd.MultiIndex.from_tuples(
+            [tuple(_level_label(n, v) for n, v in zip(names, col)) for col in out.columns],
+            names=[None] * len(names))
     if not isinstance(out.index, pd.RangeIndex) or out.index.name is not None:
         names = [n for n in out.index.names]
         if any(n is not None for n in names):
