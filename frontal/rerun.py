@@ -126,11 +126,11 @@ def rerun_box(chapter: str, entries, meanings: dict | None = None, quick: bool =
     dates = sorted({e.meta.get("date", "")[:10] for e in entries if e.meta.get("date")})
     times = run_times(chapter)
     if quick:
-        time_lines = [f"This quick run's results took {_duration(computed)} to compute"]
+        time_lines = [f"this quick run's results took {_duration(computed)} to compute"]
     else:
-        time_lines = [f"Full run: computing its results takes {_duration(computed)} "
+        time_lines = [f"full run: computing its results takes {_duration(computed)} "
                       f"(the run times recorded with its caches, {', '.join(dates) or 'undated'})"
-                      if entries else "Full run: nothing heavy to compute"]
+                      if entries else "full run: nothing heavy to compute"]
         q = times.get("quick")
         time_lines.append(f"quick run: {_duration(q['seconds'])} for the whole chapter "
                           f"(measured {q['date']})" if q else "quick run: not measured yet")
@@ -145,29 +145,30 @@ def rerun_box(chapter: str, entries, meanings: dict | None = None, quick: bool =
              "`_build/quick-data/` (or to `$FRONTAL_DATA` when set), so they never overwrite "
              "the committed results.")
     body = [
-        ":::{admonition} Rerun this chapter",
+        "::::{admonition} Rerun this chapter",
         ":class: tip",
-        "",
-        "With your own values (`-p NAME VALUE` for any parameter below):",
         "",
         "```bash",
         cmd,
         "```",
         "",
-        f"or `python -m frontal reproduce --chapter {chapter.split('_', 1)[0]} --recompute`.",
-        "",
-        "| parameter | default | meaning |",
-        "|---|---|---|",
-        rows,
-        "",
-        f"**Time** (measured on a 2-core machine). {'; '.join(time_lines)}.",
-        "",
-        f"**Results** go to {where}",
+        f"`-p NAME VALUE` sets any parameter; or `python -m frontal reproduce --chapter "
+        f"{chapter.split('_', 1)[0]} --recompute`. **Time** (measured on a 2-core machine): "
+        f"{'; '.join(time_lines)}.",
         "",
     ]
     if csvs:
         body += [f"**Tables behind the figures:** {csvs}.", ""]
-    body.append(":::")
+    body += [
+        ":::{dropdown} Parameters, and where the results go",
+        "| parameter | default | meaning |",
+        "|---|---|---|",
+        rows,
+        "",
+        f"**Results** go to {where}",
+        ":::",
+        "::::",
+    ]
     return "\n".join(body)
 
 
