@@ -14,6 +14,7 @@ chapters:
 - file: book/11_active
 - file: book/12_stability_maps
 - file: book/13_design
+- file: book/14_edges
 - file: book/conventions
 - file: book/claims_list
 - file: book/api

@@ -89,12 +89,17 @@ def neutral_length_figure(params, period=0.3, strides=2):
     return fig
 
 
+NON_MULTIPLIER_EDGES = ("grazing", "fall", "solver_failure")
+"""``crossing`` values of edges where the branch ends rather than a multiplier crossing."""
+
+
 def sweep_plot(ax, df, x, xlabel, by="curve", y="omega_min", xscale=1.0, prediction=False,
                ylabel=OMEGA_LABEL, marker="o"):
     """omega_s,min (or ``y``) against column ``x``, one line per value of ``by``.
 
-    Open markers: the stable band ends because the cycle stops existing as a
-    walking cycle (``crossing == "lost"``), not by a multiplier leaving the unit circle.
+    Open markers: the stable band ends because the branch of cycles ends (an
+    event margin reaches zero, a fall or a fold), not by a multiplier leaving
+    the unit circle.
     """
     any_lost = False
     bases = []
@@ -108,7 +113,7 @@ def sweep_plot(ax, df, x, xlabel, by="curve", y="omega_min", xscale=1.0, predict
         ax.plot(g[x] * xscale, g[y], marker + ("--" if variant else "-"), ms=4, color=f"C{i}",
                 label=str(label))
         if "crossing" in g:
-            lost = g[g.crossing == "lost"]
+            lost = g[g.crossing.isin(NON_MULTIPLIER_EDGES)]
             ax.plot(lost[x] * xscale, lost[y], marker, ms=6, mfc="white", color=f"C{i}")
             any_lost = any_lost or len(lost) > 0
         if prediction and not variant:
@@ -117,7 +122,7 @@ def sweep_plot(ax, df, x, xlabel, by="curve", y="omega_min", xscale=1.0, predict
         ax.plot([], [], "k:", lw=1, label=r"paper eq. 5: $\omega_n+\omega_p$")
     if any_lost:
         ax.plot([], [], marker, mfc="white", color="k", ms=6,
-                label="edge where the cycle is lost (no multiplier crossing)")
+                label="edge where the branch ends (no multiplier crossing)")
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3)
@@ -293,3 +298,82 @@ def animation_html(anim, alt: str, caption: str | None = None) -> str:
     if caption:
         page += f'<p class="caption" style="font-size:0.9em">{caption}</p>'
     return page
+
+
+def edge_margin_figure(df, model="fixed_ankle", margin="stance_force_touchdown", window=2.0,
+                       fig=None, case=None):
+    """Largest |mu| and an event margin against omega near a branch's lower end.
+
+    ``df`` is one model's rows of :func:`frontal.studies_edges.edge_margin_study`
+    (accepted orbits). Stable orbits solid, unstable dotted; the named edge is
+    marked. Returns the figure.
+    """
+    import matplotlib.pyplot as plt
+
+    from .margins import BY_NAME
+
+    g = df[(df.model == model) & ((df.case == case) if case is not None else True)]
+    g = g.sort_values("omega")
+    edge = float(g.edge_omega.iloc[0])
+    g = g[g.omega <= edge + window]
+    fig = fig or plt.figure(figsize=(8, 3.4))
+    ax1, ax2 = fig.subplots(1, 2, sharex=True)
+    c = MODEL_COLORS.get(model, "C0")
+    st_ = g.stable.astype(bool).to_numpy()
+    mu = g.max_multiplier.to_numpy()
+    ax1.plot(g.omega, np.where(st_, mu, np.nan), "-", color=c, label="stable")
+    ax1.plot(g.omega, np.where(st_, np.nan, mu), ":", color=c, label="unstable")
+    ax1.axhline(1.0, color="k", lw=0.8)
+    ax1.set_ylabel(r"largest $|\mu|$")
+    col = f"margin_{margin}"
+    ax2.plot(g.omega, g[col], ".-", color=c, ms=3)
+    ax2.axhline(0.0, color="k", lw=0.8)
+    spec = BY_NAME.get(margin)
+    ax2.set_ylabel(f"{spec.label if spec else margin} ({spec.unit if spec else ''})",
+                   fontsize=8)
+    kind, event = g.edge_kind.iloc[0], g.edge_event.iloc[0]
+    for ax in (ax1, ax2):
+        ax.axvline(edge, color="C3", ls="--", lw=0.8)
+        ax.set_xlabel(r"stride frequency $\omega_s$ (rad/s)")
+        ax.grid(alpha=0.3)
+    ax1.legend(fontsize=7)
+    what = f"{kind}" + (f" ({event})" if isinstance(event, str) and event else "")
+    fig.suptitle(f"{MODEL_LABELS.get(model, model)}, w = {g.hip_width.iloc[0]:.2f} m: "
+                 f"lower edge {edge:.3f} rad/s, {what}", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def band_figure(df, case, ax=None):
+    """Largest |mu| along one followed branch with its stable bands shaded.
+
+    ``df``: rows of :func:`frontal.studies_edges.edge_margin_study`; ``case`` one of its cases.
+    """
+    import matplotlib.pyplot as plt
+
+    g = df[df.case == case].sort_values("omega")
+    ax = ax or plt.gca()
+    c = MODEL_COLORS.get(g.model.iloc[0], "C0")
+    st_ = g.stable.astype(bool).to_numpy()
+    mu = g.max_multiplier.to_numpy()
+    om = g.omega.to_numpy()
+    ax.plot(om, np.where(st_, mu, np.nan), "-", color=c, label="stable")
+    ax.plot(om, np.where(st_, np.nan, mu), ":", color=c, label="unstable")
+    ax.axhline(1.0, color="k", lw=0.8)
+    # shade the runs of stable orbits
+    i = 0
+    while i < len(om):
+        if st_[i]:
+            j = i
+            while j + 1 < len(om) and st_[j + 1]:
+                j += 1
+            ax.axvspan(om[i], om[j], color=c, alpha=0.12, lw=0)
+            i = j + 1
+        else:
+            i += 1
+    ax.set_xlabel(r"stride frequency $\omega_s$ (rad/s)")
+    ax.set_ylabel(r"largest $|\mu|$")
+    ax.set_title(f"{case}: {g.bands.iloc[0]}", fontsize=8)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    return ax

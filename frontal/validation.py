@@ -158,12 +158,13 @@ def guess(value, dim: int):
     return x
 
 
-def orbit_options(*, omega_value, rtol, atol, tol=1e-10, method="newton", jacobian="auto",
+def orbit_options(*, omega_value, rtol, atol, tol=None, method="newton", jacobian="auto",
                   multipliers=True, describe_orbit=True) -> dict:
     """The options of :func:`frontal.periodic_orbit`, validated."""
     rtol, atol = tolerances(rtol, atol)
     return {"omega": omega(omega_value), "rtol": rtol, "atol": atol,
-            "tol": number("tol", tol, 0, 1, lo_open=True, hi_open=True),
+            # None: Newton stops at the map's own noise level (frontal.orbits.newton)
+            "tol": None if tol is None else number("tol", tol, 0, 1, lo_open=True, hi_open=True),
             "method": choice("method", method, METHODS),
             "jacobian": choice("jacobian", jacobian, JACOBIANS),
             "multipliers": flag("multipliers", multipliers),
