@@ -47,7 +47,7 @@ def _column(item, params, model, omegas, name, control):
 
 def stability_map(params: ModelParams, model="fixed_hip", omegas=None, executor=None,
                   progress=True, checkpoint=None, control=None, **grid) -> pd.DataFrame:
-    """Largest |multiplier| over stride frequency x one parameter.
+    """Largest multiplier modulus over stride frequency x one parameter.
 
     Parameters
     ----------
@@ -110,7 +110,7 @@ def stability_map(params: ModelParams, model="fixed_hip", omegas=None, executor=
 
 
 def plot_map(df: pd.DataFrame, ax=None, vmax=1.5, predictors=True, params=None):
-    """Colour by largest |multiplier|, the |mu| = 1 contour, no-cycle regions hatched by reason."""
+    """Colour by the largest multiplier modulus, its contour at 1, no-cycle regions hatched by reason."""
     import matplotlib.pyplot as plt
     from matplotlib.colors import TwoSlopeNorm
 

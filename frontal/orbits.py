@@ -132,11 +132,11 @@ class OrbitResult:
     state : ndarray
         Section state (single support at mid-swing), named by ``state_names``.
     residual : float
-        max |P(x) - x| at ``state``.
+        max abs(P(x) - x) at ``state``.
     multipliers : ndarray
         Eigenvalues of DP (complex), largest modulus first.
     max_multiplier : float
-        Largest |multiplier|.
+        Largest multiplier modulus.
     stable : bool
         Walking cycle with ``max_multiplier < 1``.
     status : int, reason : str
@@ -355,7 +355,7 @@ class NewtonOutcome(tuple):
     Attributes
     ----------
     history : list of float
-        Residual max |P(x) - x| after each accepted iterate.
+        Residual max abs(P(x) - x) after each accepted iterate.
     trial_statuses : dict
         Status code -> count of rejected trial points and probes that were not
         walking steps (an event near the iterates), e.g. ``{1: 3}`` (flight).
@@ -569,7 +569,7 @@ def periodic_orbit(params: ModelParams, model="fixed_hip", omega: float = 20.0, 
     rtol, atol : float
         Integrator tolerances.
     tol : float, optional
-        Residual max |P(x) - x| to reach; by default (and at least) the map's
+        Residual max abs(P(x) - x) to reach; by default (and at least) the map's
         noise level at the integrator tolerance (:func:`map_noise`).
     jacobian : {"auto", "variational", "fd"}
         How DP is computed, for Newton and for the multipliers: variational

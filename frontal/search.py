@@ -144,7 +144,7 @@ class MinFrequencyResult:
         return d
 
     def plot(self, ax=None):
-        """Largest |multiplier| along the branch: stable parts solid, unstable dotted."""
+        """Largest multiplier modulus along the branch: stable parts solid, unstable dotted."""
         import matplotlib.pyplot as plt
 
         ax = ax or plt.gca()
