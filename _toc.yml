@@ -17,3 +17,6 @@ chapters:
 - file: book/14_edges
 - file: book/15_disagreements
 - file: book/16_linear_theory
+- file: book/conventions
+- file: book/claims_list
+- file: book/api

@@ -145,9 +145,12 @@ def model_panels(df, x, xlabel, by="curve", models=("fixed_hip", "fixed_ankle"),
     return fig
 
 
-def animate(traj, frames=40, interval=60, figsize=(4.2, 3.6), dpi=70):
-    """A small matplotlib animation of a :class:`frontal.simulate.Trajectory` stick figure.
+def animate(traj, frames=40, interval=60, figsize=(10.0, 5.0), dpi=80, zoom=True):
+    """A matplotlib animation of a :class:`frontal.simulate.Trajectory` stick figure.
 
+    Drawn to true scale (nothing exaggerated). With ``zoom``, a second panel
+    follows the torso with the lateral axis stretched, so the sway of a few
+    centimetres is visible; the torso's path so far is traced in both panels.
     Returns a ``FuncAnimation``; ``anim.to_jshtml()`` embeds it in a page.
     """
     import matplotlib.pyplot as plt
@@ -159,20 +162,47 @@ def animate(traj, frames=40, interval=60, figsize=(4.2, 3.6), dpi=70):
     idx = np.searchsorted(t, ts).clip(0, len(t) - 1)
     allx = np.concatenate([v[:, 0] for v in pts.values()])
     ally = np.concatenate([v[:, 1] for v in pts.values()])
-    fig, ax = plt.subplots(figsize=figsize, dpi=dpi)
+    torso = pts["torso"]
+    if zoom:
+        fig, (ax, az) = plt.subplots(1, 2, figsize=figsize, dpi=dpi,
+                                     gridspec_kw={"width_ratios": [1.3, 1]})
+    else:
+        fig, ax = plt.subplots(figsize=figsize, dpi=dpi)
+        az = None
     pad = 0.1
+    tx0, tx1 = torso[:, 0].min(), torso[:, 0].max()
+    ty0, ty1 = torso[:, 1].min(), torso[:, 1].max()
+    sx = max(tx1 - tx0, 1e-3)
+    sy = max(ty1 - ty0, 1e-3)
+    name = MODEL_LABELS.get(traj.model, traj.model)
 
     def frame(j):
-        ax.cla()
         i = idx[j]
+        ax.cla()
         draw_points(ax, {k: tuple(v[i]) for k, v in pts.items()})
+        ax.plot(torso[: i + 1, 0], torso[: i + 1, 1], "-", color="C3", lw=1, label="torso path")
         ax.axhline(0, color="0.5", lw=1)
         ax.set_xlim(allx.min() - pad, allx.max() + pad)
         ax.set_ylim(-0.05, ally.max() + pad)
         ax.set_aspect("equal")
         ax.set_xlabel("lateral position x (m)")
         ax.set_ylabel("height y (m)")
-        ax.set_title(f"{MODEL_LABELS.get(traj.model, traj.model)}, t = {t[i]:.2f} s", fontsize=9)
+        ax.legend(fontsize=8, loc="lower right")
+        ax.set_title(f"{name}, t = {t[i]:.2f} s (true scale)", fontsize=10)
+        if az is not None:
+            az.cla()
+            az.plot(torso[: i + 1, 0] * 100, torso[: i + 1, 1] * 100, "-", color="C3", lw=1,
+                    label="torso path")
+            az.plot([torso[i, 0] * 100], [torso[i, 1] * 100], "o", color="k", ms=10,
+                    label="torso mass")
+            az.set_xlim(100 * (tx0 - 0.15 * sx), 100 * (tx1 + 0.15 * sx))
+            az.set_ylim(100 * (ty0 - 0.15 * sy), 100 * (ty1 + 0.15 * sy))
+            az.set_xlabel("torso x (cm)")
+            az.set_ylabel("torso y (cm)")
+            az.grid(alpha=0.3)
+            az.legend(fontsize=8, loc="upper right")
+            az.set_title("torso, zoomed (axes not to scale)", fontsize=10)
+        fig.tight_layout()
         return []
 
     anim = FuncAnimation(fig, frame, frames=frames, interval=interval, blit=False)
@@ -195,6 +225,79 @@ def multiplier_plot(ax, branches, models=("fixed_hip", "fixed_ankle")):
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     return ax
+
+
+def claims_panel(ax, ledger):
+    """The claims C1–C19 as coloured tiles by verdict (the book's first figure, right panel)."""
+    from matplotlib.patches import Patch, Rectangle
+
+    from .claims import BADGE_COLORS, SHORT, VERDICTS
+
+    n = len(ledger)
+    for i, r in enumerate(ledger.itertuples()):
+        y = n - 1 - i
+        bg, fg = BADGE_COLORS.get(r.verdict, ("#9e9e9e", "#ffffff"))
+        ax.add_patch(Rectangle((0, y + 0.08), 1, 0.84, color=bg))
+        ax.text(0.04, y + 0.5, f"{r.id}  {SHORT.get(r.id, '')}", va="center", ha="left",
+                fontsize=8, color=fg)
+    ax.set_xlim(0, 1)
+    ax.set_ylim(0, n)
+    ax.set_xticks([])
+    ax.set_yticks([])
+    for sp in ax.spines.values():
+        sp.set_visible(False)
+    counts = ledger.verdict.value_counts()
+    ax.legend(handles=[Patch(color=BADGE_COLORS[v][0], label=f"{v} ({int(counts.get(v, 0))})")
+                       for v in VERDICTS if counts.get(v, 0)],
+              loc="upper center", bbox_to_anchor=(0.5, 0.0), ncol=2, fontsize=8, frameon=False)
+    ax.set_title("(b) the paper's claims, by verdict", fontsize=10)
+    return ax
+
+
+def at_a_glance(branches, ledger, params, path=None):
+    """The book's first figure: (a) the benchmark's largest multiplier against stride
+    frequency, with our ω_s,min and the paper's eq. 5 prediction; (b) the claims by verdict.
+
+    Saved to ``path`` (PNG, no time stamp in the file) when given.
+    """
+    import matplotlib.pyplot as plt
+
+    from .predict import min_stride_frequency as eq5
+
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.8), gridspec_kw={"width_ratios": [1.5, 1]})
+    multiplier_plot(a, branches)
+    pred = float(eq5(params))
+    a.axvline(pred, color="g", ls=":", lw=1.5, label=rf"paper eq. 5: $\omega_n+\omega_p$ = {pred:.2f} rad/s")
+    for m in ("fixed_hip", "fixed_ankle"):
+        om = branches[branches.model == m].omega_min
+        if len(om) and np.isfinite(om.iloc[0]):
+            a.plot([], [], "--", color=MODEL_COLORS[m], lw=0.8,
+                   label=rf"ours, {MODEL_LABELS[m]}: $\omega_{{s,\min}}$ = {om.iloc[0]:.2f} rad/s")
+    a.legend(fontsize=7, loc="center right")
+    lo, hi = a.get_ylim()
+    a.set_ylim(max(lo, 0.0), min(hi, 1.6))
+    a.set_title(f"(a) stability against stride frequency: m = {params.mass:g} kg, "
+                f"k = {params.stiffness / 1e3:g} kN/m,\n$l_0$ = {params.leg_length:g} m, "
+                f"w = {params.hip_width:g} m (stable below the line at 1)", fontsize=10)
+    claims_panel(b, ledger)
+    fig.tight_layout()
+    if path is not None:
+        from pathlib import Path
+
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=110, metadata={"Software": None})
+    return fig
+
+
+def animation_html(anim, alt: str, caption: str | None = None) -> str:
+    """``anim.to_jshtml()`` with alt text on its frame image and an optional caption below."""
+    import html
+
+    page = anim.to_jshtml(default_mode="loop")
+    page = page.replace("<img id=", f'<img alt="{html.escape(alt)}" id=', 1)
+    if caption:
+        page += f'<p class="caption" style="font-size:0.9em">{caption}</p>'
+    return page
 
 
 def edge_margin_figure(df, model="fixed_ankle", margin="stance_force_touchdown", window=2.0,

@@ -37,7 +37,7 @@ PARAM_SETS = {
 
 Hip widths are at least 1.25 x the paper's eq. 3 threshold 4 sqrt(l_eq)/omega_n
 (0.36, 0.32, 0.32 (x1.6), 0.39 (x1.3) m for the last four; benchmark 0.45 m is
-the issues' fixed set); :func:`compare_models` can also report this
+the benchmark robot's width); :func:`compare_models` can also report this
 implementation's fixed-hip threshold (``hip_threshold=True``)."""
 
 MODELS = ("fixed_hip", "fixed_ankle", "extended")
@@ -158,7 +158,7 @@ def extended_sensitivity(params=BENCHMARK, offsets=(0.2, 0.3, 0.4),
                          swing_gains=(300.0, 400.0, 500.0)) -> pd.DataFrame:
     """Effect of the leg-mass offset l_m and the swing-hip K_P on the extended model.
 
-    MODEL_NOTES asks to show the effect of the chosen l_m; the paper gives
+    The modelling conventions fix l_m = 0.3 m and call for its effect to be shown; the paper gives
     K_P only as a range (300-500 N m/rad). One row per case with the
     first-band and lowest-band omega_min (rad/s) and the bands.
     Benchmark (computed): l_m 0.2 / 0.3 / 0.4 m -> lowest edge 13.65 / 14.35 /
