@@ -25,13 +25,23 @@ the torso position (x, y) is a function of the other five; the state is
     y = [l_st, th_a, th_h_st, l_sw, th_h_sw, and their five rates]
 
 (fixed size 10 in both phases; in double support ``l_sw``/``th_h_sw`` are
-the leading leg's). Every RHS call lifts the state to the 7 coordinates and
-solves [M -J^T; J 0][qdd; lambda] = [Q - h; -Jdot qd] with J the stacked
-Jacobians of the feet on the ground (stance foot in single support, both
-in double support): lambda are the ground reaction forces (N). The stance
-foot is pinned exactly by construction (no drift); the leading foot in
-double support is held at acceleration level, its drift is bounded by the
-integration error (tests/test_extended.py).
+the leading leg's). The equations are those of the 7 coordinates with the
+feet on the ground as constraints, [M -J^T; J 0][qdd; lambda] = [Q - h;
+-Jdot qd] with J the stacked Jacobians of the feet on the ground (stance
+foot in single support, both in double support): lambda are the ground
+reaction forces (N). :func:`solve_reference` solves that system as it
+stands (a general 9x9 or 11x11 solve). The integrator uses the same
+equations in reduced coordinates (:func:`solve`, derived in
+:mod:`frontal.derive_extended`): the stance foot's constraint is
+eliminated, leaving the 5x5 mass matrix M_r(z) of z = y[:5] (single
+support, one unrolled Cholesky solve); double support adds the leading
+foot's two constraints by a 2x2 Schur complement on that factor (3 DoF).
+The stance foot's force follows from the total momentum, lambda_1 =
+dp/dt + (0, m g) - lambda_2. No arrays are allocated on that route; the two
+agree to round-off (tests/test_extended_fast.py). The stance foot is pinned
+exactly by construction (no drift); the leading foot in double support is
+held at acceleration level, its drift is bounded by the integration error
+(tests/test_extended.py).
 
 Angles: th_a is the stance-leg tilt from vertical (positive towards +x);
 th_h are hip angles from the fixed-hip model's locked 90 deg posture; the
@@ -72,9 +82,11 @@ from ..layout import (P_B, P_D, P_FALL, P_G, P_I, P_K, P_KD_ANK, P_KD_ST, P_KD_S
                       P_KP_ST, P_KP_SW, P_L0, P_LM, P_M, P_MLEG, P_RHO, P_SWING_DS, P_T,
                       P_VARIANT)
 from ..params import GRAVITY
-from ._eom_extended import (ext_bias, ext_energy, ext_foot1_jacobian, ext_foot1_state,
-                            ext_foot2_jacobian, ext_foot2_state, ext_mass_matrix,
-                            ext_momentum, ext_points, ext_torso_from_foot)
+from ._eom_extended import (chol5, chol5_solve, ext_bias, ext_energy, ext_foot1_jacobian,
+                            ext_foot1_state, ext_foot2_jacobian, ext_foot2_state,
+                            ext_mass_matrix, ext_momentum, ext_points, ext_red_bias,
+                            ext_red_foot2, ext_red_foot2_height, ext_red_mass_matrix,
+                            ext_red_momentum, ext_torso_from_foot)
 from .base import Model
 
 SS, DS = 0, 1
@@ -232,11 +244,13 @@ def generalized_forces(phase, t, y, psi, p):
 
 
 @njit(cache=True)
-def solve(phase, t, y, psi, p):
+def solve_reference(phase, t, y, psi, p):
     """Accelerations qdd (7) and ground forces lam (4: stance x, y, leading x, y; N).
 
-    Solves [M -J^T; J 0][qdd; lam] = [Q - h; -Jdot qd] with the feet on the
-    ground in ``phase`` (the leading foot's forces are 0 in single support).
+    The general route: solves [M -J^T; J 0][qdd; lam] = [Q - h; -Jdot qd]
+    with the feet on the ground in ``phase`` (the leading foot's forces are
+    0 in single support) by a dense LU solve. Kept as the reference that
+    the fast reduced-coordinate route (:func:`solve`) is tested against.
     """
     q, qd = lift(y, p)
     M = mass_matrix(q, p)
@@ -269,8 +283,121 @@ def solve(phase, t, y, psi, p):
 
 
 @njit(cache=True)
+def _reduced_forces(phase, t, y, psi, p):
+    """Generalised forces on z = [l_st, th_a, th_h_st, l_sw, th_h_sw] (Q[2:7] of
+    :func:`generalized_forces`, as scalars)."""
+    phi = t / p[P_T] + psi
+    f1 = leg_force(phi, y[0], y[5], p)
+    f2 = leg_force(phi + 0.5, y[3], y[8], p)
+    ta, t1, t2 = y[1], y[2], y[4]
+    tad, t1d, t2d = y[6], y[7], y[9]
+    beta, betad = t1 - ta, t1d - tad
+    qa = -p[P_KP_ANK] * ta - p[P_KD_ANK] * tad
+    qsw = 0.0
+    if p[P_VARIANT] == LOCKED:
+        qst = -p[P_KP_ST] * t1 - p[P_KD_ST] * t1d
+        qsw = -p[P_KP_SW] * t2 - p[P_KD_SW] * t2d
+    else:
+        qst = -p[P_KP_ST] * beta - p[P_KD_ST] * betad
+        if phase == SS or p[P_SWING_DS] > 0.0:
+            qsw = -p[P_KP_SW] * (t2 - beta) - p[P_KD_SW] * (t2d - betad)
+    return f1, qa, qst, f2, qsw
+
+
+@njit(cache=True)
+def _accel(phase, t, y, psi, p):
+    """Reduced accelerations zdd (5-tuple) and the leading foot's force (N; 0, 0 in single support).
+
+    Single support: M_r zdd = Q_r - h_r, one unrolled Cholesky solve.
+    Double support: the leading foot's constraint J2 zdd = -Jdot2 zd adds
+    two multipliers mu (its ground force): zdd = u + W mu with u = M_r^-1 f,
+    W = M_r^-1 J2^T, (J2 W) mu = -Jdot2 zd - J2 u. Scalars only.
+    """
+    mT, mL, IT = _bodies(p)
+    rho, d, lm, g = p[P_RHO], p[P_D], p[P_LM], p[P_G]
+    l1, ta, t1, l2, t2 = y[0], y[1], y[2], y[3], y[4]
+    l1d, tad, t1d, l2d, t2d = y[5], y[6], y[7], y[8], y[9]
+    L = chol5(*ext_red_mass_matrix(l1, ta, t1, l2, t2, mT, mL, IT, rho, d, lm))
+    h = ext_red_bias(l1, ta, t1, l2, t2, l1d, tad, t1d, l2d, t2d, mT, mL, IT, g, rho, d, lm)
+    Q = _reduced_forces(phase, t, y, psi, p)
+    f = (Q[0] - h[0], Q[1] - h[1], Q[2] - h[2], Q[3] - h[3], Q[4] - h[4])
+    u = chol5_solve(*(L + f))
+    if phase == SS:
+        return u, 0.0, 0.0
+    e = ext_red_foot2(l1, ta, t1, l2, t2, l1d, tad, t1d, l2d, t2d, mT, mL, IT, g, rho, d, lm)
+    b0 = (e[2], e[3], e[4], e[5], e[6])
+    b1 = (e[7], e[8], e[9], e[10], e[11])
+    w0 = chol5_solve(*(L + b0))
+    w1 = chol5_solve(*(L + b1))
+    s00 = 0.0
+    s01 = 0.0
+    s11 = 0.0
+    r0 = -e[12]
+    r1 = -e[13]
+    for i in range(5):
+        s00 += b0[i] * w0[i]
+        s01 += b0[i] * w1[i]
+        s11 += b1[i] * w1[i]
+        r0 -= b0[i] * u[i]
+        r1 -= b1[i] * u[i]
+    det = s00 * s11 - s01 * s01
+    mu0 = (s11 * r0 - s01 * r1) / det
+    mu1 = (s00 * r1 - s01 * r0) / det
+    z = (u[0] + w0[0] * mu0 + w1[0] * mu1, u[1] + w0[1] * mu0 + w1[1] * mu1,
+         u[2] + w0[2] * mu0 + w1[2] * mu1, u[3] + w0[3] * mu0 + w1[3] * mu1,
+         u[4] + w0[4] * mu0 + w1[4] * mu1)
+    return z, mu0, mu1
+
+
+@njit(cache=True)
+def _stance_force(y, z, mu0, mu1, p):
+    """The stance (trailing) foot's ground force (N): dp/dt + (0, m g) minus the leading foot's."""
+    mT, mL, IT = _bodies(p)
+    e = ext_red_momentum(y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7], y[8], y[9],
+                         mT, mL, IT, p[P_G], p[P_RHO], p[P_D], p[P_LM])
+    px = e[10]
+    py = e[11]
+    for i in range(5):
+        px += e[i] * z[i]
+        py += e[5 + i] * z[i]
+    return px - mu0, py + p[P_M] * p[P_G] - mu1
+
+
+@njit(cache=True)
+def solve(phase, t, y, psi, p):
+    """Accelerations qdd (7) and ground forces lam (4: stance x, y, leading x, y; N).
+
+    The fast route (reduced coordinates, see :func:`_accel`); the same
+    equations as :func:`solve_reference`. The torso's acceleration
+    qdd[0:2] follows from the pinned stance foot, -(J1_z zdd + Jdot1 qd).
+    """
+    z, mu0, mu1 = _accel(phase, t, y, psi, p)
+    lx, ly = _stance_force(y, z, mu0, mu1, p)
+    q, qd = lift(y, p)
+    J1, c1 = foot_jacobian(1, q, qd, p)
+    qdd = np.zeros(7)
+    for i in range(5):
+        qdd[2 + i] = z[i]
+    for r in range(2):
+        acc = c1[r]
+        for c in range(5):
+            acc += J1[r, 2 + c] * z[c]
+        qdd[r] = -acc
+    return qdd, np.array([lx, ly, mu0, mu1])
+
+
+@njit(cache=True)
 def rhs(phase, t, y, psi, p, dy):
-    qdd, lam = solve(phase, t, y, psi, p)
+    z = _accel(phase, t, y, psi, p)[0]
+    for i in range(5):
+        dy[i] = y[5 + i]
+        dy[5 + i] = z[i]
+
+
+@njit(cache=True)
+def rhs_reference(phase, t, y, psi, p, dy):
+    """:func:`rhs` by the general constrained solve (:func:`solve_reference`)."""
+    qdd, lam = solve_reference(phase, t, y, psi, p)
     for i in range(5):
         dy[i] = y[5 + i]
         dy[5 + i] = qdd[2 + i]
@@ -284,17 +411,35 @@ def _tilt_margin(y, p):
 
 @njit(cache=True)
 def guards(phase, t, y, psi, p, g):
-    qdd, lam = solve(phase, t, y, psi, p)
+    z, mu0, mu1 = _accel(phase, t, y, psi, p)
+    lx, ly = _stance_force(y, z, mu0, mu1, p)
     if phase == SS:
-        q, qd = lift(y, p)
-        fx, fy, vx, vy = foot_state(2, q, qd, p)
+        fy = ext_red_foot2_height(y[0], y[1], y[2], y[3], y[4], p[P_RHO], p[P_D], p[P_LM])[0]
         g[0] = fy + TOUCHDOWN_TOLERANCE     # touchdown
-        g[1] = lam[1]                       # flight: stance normal force
+        g[1] = ly                           # flight: stance normal force
         g[2] = _tilt_margin(y, p)           # fall
         g[3] = 1.0
     else:
-        g[0] = lam[1]                       # trailing liftoff
-        g[1] = lam[3]                       # leading liftoff (failure)
+        g[0] = ly                           # trailing liftoff
+        g[1] = mu1                          # leading liftoff (failure)
+        g[2] = _tilt_margin(y, p)
+        g[3] = 1.0
+
+
+@njit(cache=True)
+def guards_reference(phase, t, y, psi, p, g):
+    """:func:`guards` by the general constrained solve (:func:`solve_reference`)."""
+    qdd, lam = solve_reference(phase, t, y, psi, p)
+    if phase == SS:
+        q, qd = lift(y, p)
+        fx, fy, vx, vy = foot_state(2, q, qd, p)
+        g[0] = fy + TOUCHDOWN_TOLERANCE
+        g[1] = lam[1]
+        g[2] = _tilt_margin(y, p)
+        g[3] = 1.0
+    else:
+        g[0] = lam[1]
+        g[1] = lam[3]
         g[2] = _tilt_margin(y, p)
         g[3] = 1.0
 
@@ -344,8 +489,8 @@ def reset(phase, k, t, y, psi, p):
     if phase == SS:
         if k == 0:
             impact(y, p)
-            qdd, lam = solve(DS, t, y, psi, p)
-            if lam[3] < 0.0:
+            mu1 = _accel(DS, t, y, psi, p)[2]
+            if mu1 < 0.0:
                 return DS, 1, st.NEGATIVE_TOUCHDOWN_FORCE
             return DS, 1, st.OK
         if k == 1:
@@ -357,6 +502,18 @@ def reset(phase, k, t, y, psi, p):
     if k == 1:
         return DS, 0, st.LEADING_LIFTOFF
     return DS, 0, st.FALL
+
+
+@njit(cache=True)
+def reset_reference(phase, k, t, y, psi, p):
+    """:func:`reset` with the leading foot's force by :func:`solve_reference`."""
+    if phase == SS and k == 0:
+        impact(y, p)
+        qdd, lam = solve_reference(DS, t, y, psi, p)
+        if lam[3] < 0.0:
+            return DS, 1, st.NEGATIVE_TOUCHDOWN_FORCE
+        return DS, 1, st.OK
+    return reset(phase, k, t, y, psi, p)
 
 
 # ---------------------------------------------------------------- energy
@@ -696,7 +853,9 @@ MODEL = Model(
     kinematics=kinematics, default_gains=default_gains, energy=energy, points=points,
     forces=forces, tilt_name="theta_a",
     description="extended: free ankles and hips, torso+pelvis 70 %, leg point masses 15 % each",
-    extra={"ground_forces": ground_forces, "solve": solve, "lift": lift, "impact": impact,
+    extra={"ground_forces": ground_forces, "solve": solve, "solve_reference": solve_reference,
+           "rhs_reference": rhs_reference, "guards_reference": guards_reference,
+           "reset_reference": reset_reference, "lift": lift, "impact": impact,
            "energy_terms": energy_terms, "upright_inertias": upright_inertias},
 )
 
