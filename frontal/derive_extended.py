@@ -243,9 +243,9 @@ def generate() -> str:
     # reduced coordinates (stance foot pinned): the fast route
     Mr, hr, Pr, Prd, f2, J2r, J2rd = reduced_terms()
     red_args = Q_ARGS + QD_ARGS[2:] + ["mT", "mL", "IT", "g", "rho", "d", "lm"]
-    chunks.append(_emit("ext_red_mass_matrix", Q_ARGS + ["mT", "mL", "IT", "rho", "d", "lm"],
-                        [Mr[i, j] for i in range(5) for j in range(i, 5)]))
-    chunks.append(_emit("ext_red_bias", red_args, list(hr)))
+    # mass matrix and bias in one function: they share the trigonometry
+    chunks.append(_emit("ext_red_dynamics", red_args,
+                        [Mr[i, j] for i in range(5) for j in range(i, 5)] + list(hr)))
     chunks.append(_emit("ext_red_momentum", red_args,
                         [Pr[r, c] for r in range(2) for c in range(5)] + list(Prd)))
     chunks.append(_emit("ext_red_foot2", red_args,

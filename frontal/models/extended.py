@@ -84,9 +84,9 @@ from ..layout import (P_B, P_D, P_FALL, P_G, P_I, P_K, P_KD_ANK, P_KD_ST, P_KD_S
 from ..params import GRAVITY
 from ._eom_extended import (chol5, chol5_solve, ext_bias, ext_energy, ext_foot1_jacobian,
                             ext_foot1_state, ext_foot2_jacobian, ext_foot2_state,
-                            ext_mass_matrix, ext_momentum, ext_points, ext_red_bias,
-                            ext_red_foot2, ext_red_foot2_height, ext_red_mass_matrix,
-                            ext_red_momentum, ext_torso_from_foot)
+                            ext_mass_matrix, ext_momentum, ext_points, ext_red_dynamics,
+                            ext_red_foot2, ext_red_foot2_height, ext_red_momentum,
+                            ext_torso_from_foot)
 from .base import Model
 
 SS, DS = 0, 1
@@ -317,10 +317,11 @@ def _accel(phase, t, y, psi, p):
     rho, d, lm, g = p[P_RHO], p[P_D], p[P_LM], p[P_G]
     l1, ta, t1, l2, t2 = y[0], y[1], y[2], y[3], y[4]
     l1d, tad, t1d, l2d, t2d = y[5], y[6], y[7], y[8], y[9]
-    L = chol5(*ext_red_mass_matrix(l1, ta, t1, l2, t2, mT, mL, IT, rho, d, lm))
-    h = ext_red_bias(l1, ta, t1, l2, t2, l1d, tad, t1d, l2d, t2d, mT, mL, IT, g, rho, d, lm)
+    e = ext_red_dynamics(l1, ta, t1, l2, t2, l1d, tad, t1d, l2d, t2d, mT, mL, IT, g, rho, d, lm)
+    L = chol5(e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7], e[8], e[9], e[10], e[11], e[12],
+              e[13], e[14])
     Q = _reduced_forces(phase, t, y, psi, p)
-    f = (Q[0] - h[0], Q[1] - h[1], Q[2] - h[2], Q[3] - h[3], Q[4] - h[4])
+    f = (Q[0] - e[15], Q[1] - e[16], Q[2] - e[17], Q[3] - e[18], Q[4] - e[19])
     u = chol5_solve(*(L + f))
     if phase == SS:
         return u, 0.0, 0.0
