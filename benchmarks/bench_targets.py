@@ -1,0 +1,229 @@
+"""Speed targets: measured against the limits, met or not.
+
+Run from the repository root::
+
+    python benchmarks/bench_targets.py            # ~1 minute after the numba cache is warm
+    python benchmarks/bench_targets.py --full     # also the full SciPy reference search (fixed hip, ~15 s)
+
+Targets (one core, BENCHMARK parameters):
+
+1. fixed-hip ``min_stride_frequency`` (omega_s,min to 0.01 rad/s) under 20 ms;
+2. extended-model ``min_stride_frequency`` under 0.3 s, one Poincare map under 0.5 ms;
+3. full recompute of every chapter under 3 minutes on 2 cores. This one is
+   *not* rerun: it is read from the run times the caches recorded
+   (``runtime_s`` in ``data/*.json``, each written when that study was last
+   recomputed, possibly by older code; their dates and commits are summarised).
+   The serial sum is an upper bound of a 2-core run; half of it (or the
+   longest single study, whichever is larger) is the best a 2-core run can do.
+
+Each measured value is printed with the limit, met/not, the ratio to the
+figures measured before this round (:data:`PREVIOUS`) and, where it applies,
+to the SciPy reference route (:mod:`frontal.reference`) in the same run.
+Times are the best process CPU time of several runs, pinned to one core;
+the load average is printed because the machine may be shared.
+"""
+from __future__ import annotations
+
+import argparse
+import glob
+import json
+import math
+import os
+import sys
+import time
+
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("MKL_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+from frontal import BENCHMARK, periodic_orbit  # noqa: E402
+from frontal import search as _search  # noqa: E402
+from frontal.orbits import MapContext  # noqa: E402
+from frontal.reference import ReferenceMap, reference_min_stride_frequency  # noqa: E402
+from frontal.search import min_stride_frequency  # noqa: E402
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+OMEGA = 20.0
+
+TARGETS = {
+    "fixed_hip_search": 0.020,
+    "extended_search": 0.3,
+    "extended_map": 0.5e-3,
+    "recompute": 180.0,
+}
+"""Limits (s)."""
+
+PREVIOUS = {
+    "fixed_hip_search": 0.068,
+    "fixed_hip_map": 70e-6,
+    "extended_search": 0.88,
+    "extended_map": 2.3e-3,
+    "recompute": 5.5 * 60,
+}
+"""The figures measured before this round on an idle 2-core machine (s)."""
+
+
+def best_cpu(fn, repeat):
+    """Best process CPU time (s) of ``repeat`` calls, and the last result."""
+    best, out = math.inf, None
+    for _ in range(repeat):
+        c0 = time.process_time()
+        out = fn()
+        best = min(best, time.process_time() - c0)
+    return best, out
+
+
+def fmt_t(t):
+    if not math.isfinite(t):
+        return "-"
+    if t < 1e-3:
+        return f"{t * 1e6:.0f} us"
+    if t < 1:
+        return f"{t * 1e3:.1f} ms"
+    if t < 600:
+        return f"{t:.2f} s"
+    return f"{t / 60:.1f} min"
+
+
+def count_solves(fn):
+    """``fn()`` and the number of orbit solves :mod:`frontal.search` made."""
+    calls = []
+    real = _search.periodic_orbit
+
+    def counting(*a, **k):
+        calls.append(1)
+        return real(*a, **k)
+
+    _search.periodic_orbit = counting
+    try:
+        out = fn()
+    finally:
+        _search.periodic_orbit = real
+    return out, len(calls)
+
+
+def map_costs(model, repeat, repeat_ref):
+    """Seconds per Poincare map on the cycle at OMEGA: engine and SciPy DOP853 reference."""
+    r = periodic_orbit(BENCHMARK, model, OMEGA)
+    ctx = MapContext.build(BENCHMARK, model, OMEGA)
+    ctx(r.state)
+    t_e, _ = best_cpu(lambda: ctx(r.state), repeat)
+    ref = ReferenceMap.build(BENCHMARK, model, OMEGA)
+    ref(r.state)
+    t_r, _ = best_cpu(lambda: ref(r.state), repeat_ref)
+    return t_e, t_r
+
+
+def search_cost(model, repeat):
+    min_stride_frequency(BENCHMARK, model)  # warm (numba, seeds)
+    t, (res, n_solves) = best_cpu(
+        lambda: count_solves(lambda: min_stride_frequency(BENCHMARK, model)), repeat)
+    return t, res, n_solves
+
+
+def recompute_record():
+    """Serial sum of the caches' recorded run times (s), the longest, and their provenance."""
+    rows = []
+    for f in sorted(glob.glob(os.path.join(ROOT, "data", "*.json"))):
+        try:
+            d = json.load(open(f))
+        except (OSError, ValueError):
+            continue
+        if "runtime_s" in d:
+            rows.append((os.path.basename(f)[:-5], float(d["runtime_s"]), d.get("date", "?"),
+                         d.get("git_commit", "?")[:8]))
+    return rows
+
+
+def verdict(value, limit):
+    return "MET" if value < limit else "not met"
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--full", action="store_true",
+                    help="also run the full SciPy reference search (fixed hip)")
+    ap.add_argument("--repeat", type=int, default=7, help="repeats of the fixed-hip search")
+    args = ap.parse_args(argv)
+    try:
+        os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
+        pinned = f"pinned to core {sorted(os.sched_getaffinity(0))[0]}"
+    except (AttributeError, OSError):  # pragma: no cover
+        pinned = "not pinned (no sched_setaffinity)"
+    load = os.getloadavg() if hasattr(os, "getloadavg") else (math.nan,) * 3
+    print(f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}; {pinned}; "
+          f"{os.cpu_count()} cores; python {sys.version.split()[0]}")
+    t0 = time.perf_counter()
+    periodic_orbit(BENCHMARK, "fixed_hip", OMEGA)
+    periodic_orbit(BENCHMARK, "extended", OMEGA)
+    print(f"warm-up (numba cache load / compile): {time.perf_counter() - t0:.1f} s\n")
+
+    rows = []
+    # fixed hip
+    fh_map, fh_map_ref = map_costs("fixed_hip", 200, 10)
+    fh_t, fh_res, fh_solves = search_cost("fixed_hip", args.repeat)
+    if args.full:
+        fh_ref, _ = best_cpu(lambda: reference_min_stride_frequency(BENCHMARK, "fixed_hip"), 1)
+        fh_ref_how = "measured"
+    else:
+        fh_ref = fh_map_ref * fh_res.nmaps
+        fh_ref_how = "est. maps x SciPy map"
+    rows.append(["fixed-hip search", fmt_t(fh_t), "< " + fmt_t(TARGETS["fixed_hip_search"]),
+                 verdict(fh_t, TARGETS["fixed_hip_search"]),
+                 f"{PREVIOUS['fixed_hip_search'] / fh_t:.2f}x",
+                 f"{fh_ref / fh_t:.0f}x faster ({fh_ref_how})",
+                 f"{fh_res.nmaps} maps, {fh_solves} solves, omega_min {fh_res.omega:.4f}"])
+    rows.append(["fixed-hip map (info)", fmt_t(fh_map), "-", "-",
+                 f"{PREVIOUS['fixed_hip_map'] / fh_map:.2f}x",
+                 f"{fh_map_ref / fh_map:.0f}x faster (measured)", "one map on the 20 rad/s cycle"])
+    # extended
+    ex_map, ex_map_ref = map_costs("extended", 50, 3)
+    ex_t, ex_res, ex_solves = search_cost("extended", 3)
+    ex_ref = ex_map_ref * ex_res.nmaps
+    rows.append(["extended search", fmt_t(ex_t), "< " + fmt_t(TARGETS["extended_search"]),
+                 verdict(ex_t, TARGETS["extended_search"]),
+                 f"{PREVIOUS['extended_search'] / ex_t:.2f}x",
+                 f"{ex_ref / ex_t:.0f}x faster (est. maps x SciPy map)",
+                 f"{ex_res.nmaps} maps, {ex_solves} solves, omega_min {ex_res.omega:.4f}"])
+    rows.append(["extended map", fmt_t(ex_map), "< " + fmt_t(TARGETS["extended_map"]),
+                 verdict(ex_map, TARGETS["extended_map"]),
+                 f"{PREVIOUS['extended_map'] / ex_map:.2f}x",
+                 f"{ex_map_ref / ex_map:.0f}x faster (measured)", "one map on the 20 rad/s cycle"])
+    # recompute, from the caches
+    rec = recompute_record()
+    if rec:
+        serial = sum(r[1] for r in rec)
+        longest = max(rec, key=lambda r: r[1])
+        two_core = max(serial / 2, longest[1])
+        dates = sorted(r[2] for r in rec)
+        commits = sorted({r[3] for r in rec})
+        rows.append(["full recompute (recorded)", fmt_t(serial) + " serial",
+                     "< " + fmt_t(TARGETS["recompute"]) + " on 2 cores",
+                     verdict(two_core, TARGETS["recompute"]) + f" (2-core bound {fmt_t(two_core)})",
+                     f"{PREVIOUS['recompute'] / two_core:.2f}x (2-core bound)", "-",
+                     f"{len(rec)} studies, longest {longest[0]} {fmt_t(longest[1])}; recorded "
+                     f"{dates[0][:16]} .. {dates[-1][:16]} by {len(commits)} commit(s)"])
+    else:
+        rows.append(["full recompute (recorded)", "-", "< 3.0 min", "unknown (no data/*.json)",
+                     "-", "-", ""])
+    headers = ["target", "measured", "limit", "verdict", "speed-up vs before (before/now)",
+               "vs SciPy reference", "notes"]
+    widths = [max(len(str(h)), *(len(str(r[i])) for r in rows)) for i, h in enumerate(headers)]
+    line = "  ".join(f"{h:<{w}}" for h, w in zip(headers, widths))
+    print(line)
+    print("-" * len(line))
+    for r in rows:
+        print("  ".join(f"{str(c):<{w}}" for c, w in zip(r, widths)))
+    print("\nbefore this round: fixed-hip search 68 ms, map 70 us; extended search 0.88 s, map "
+          "2.3 ms; full recompute 5.5 min (issue figures, idle machine). A loaded machine "
+          "inflates the measured times; compare the load average above.")
+    met = [r[3].startswith("MET") for r in rows if r[2] != "-"]
+    print(f"{sum(met)} of {len(met)} targets met")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

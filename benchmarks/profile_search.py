@@ -1,0 +1,116 @@
+"""Where the time of one ``min_stride_frequency`` goes (cProfile, one core).
+
+Run from the repository root::
+
+    python benchmarks/profile_search.py                # fixed hip and extended
+    python benchmarks/profile_search.py fixed_hip --top 20
+
+For each model: one warm search (numba loaded, seeds found) is profiled and
+its CPU time split into the Poincare maps (the compiled integrator: plain maps
+and maps with the variational equations), linear algebra (``numpy.linalg``:
+Newton steps, eigenvalues), compiled model functions called from Python
+(event margins along each orbit), and the rest (Python bookkeeping of the
+search, continuation and margins). cProfile's own overhead lands in the
+Python part, so that share is an upper bound; the total is printed next to
+an unprofiled run's time.
+"""
+from __future__ import annotations
+
+import argparse
+import cProfile
+import io
+import os
+import pstats
+import sys
+import time
+
+from frontal import BENCHMARK
+from frontal import search as _search
+from frontal.search import min_stride_frequency
+
+
+def split(stats):
+    """Seconds per category and call counts from a :class:`pstats.Stats`."""
+    out = {"plain maps": 0.0, "variational maps": 0.0, "linear algebra": 0.0,
+           "compiled model calls from Python": 0.0, "Python": 0.0}
+    n = {"plain": 0, "variational": 0}
+    for (path, _line, name), (_cc, nc, tt, _ct, _callers) in stats.stats.items():
+        p = path.replace("\\", "/")
+        if "/_engine_" in p and name == "integrate":
+            out["plain maps"] += tt
+            n["plain"] += nc
+        elif "/_engine_" in p and name == "integrate_variational":
+            out["variational maps"] += tt
+            n["variational"] += nc
+        elif "/linalg/" in p:
+            out["linear algebra"] += tt
+        elif "/frontal/models/" in p:
+            out["compiled model calls from Python"] += tt
+        else:
+            out["Python"] += tt
+    return out, n
+
+
+def profile(model, top):
+    min_stride_frequency(BENCHMARK, model)  # warm: numba, seeds
+    c0 = time.process_time()
+    min_stride_frequency(BENCHMARK, model)
+    plain_run = time.process_time() - c0
+    calls = []
+    real = _search.periodic_orbit
+
+    def counting(*a, **k):
+        calls.append(1)
+        return real(*a, **k)
+
+    _search.periodic_orbit = counting
+    pr = cProfile.Profile(time.process_time)  # CPU time: other jobs on the machine count less
+    try:
+        pr.enable()
+        res = min_stride_frequency(BENCHMARK, model)
+        pr.disable()
+    finally:
+        _search.periodic_orbit = real
+    stats = pstats.Stats(pr)
+    parts, n = split(stats)
+    total = sum(parts.values())
+    print(f"=== {model}: omega_min {res.omega:.4f} rad/s, {res.nmaps} maps "
+          f"({n['plain']} plain, {n['variational']} with variational equations), "
+          f"{len(calls)} orbit solves ===")
+    print(f"unprofiled CPU time {plain_run * 1e3:.1f} ms; profiled {total * 1e3:.1f} ms")
+    for k, v in parts.items():
+        extra = ""
+        if k == "plain maps" and n["plain"]:
+            extra = f"  ({v / n['plain'] * 1e3:.3f} ms each)"
+        if k == "variational maps" and n["variational"]:
+            extra = f"  ({v / n['variational'] * 1e3:.3f} ms each)"
+        print(f"  {k:<34} {v * 1e3:8.1f} ms  {100 * v / total:5.1f} %{extra}")
+    compiled = total - parts["Python"]
+    py = max(plain_run - compiled, 0.0)
+    print(f"  Python without the profiler's overhead (unprofiled time minus the rest): "
+          f"{py * 1e3:.1f} ms, {100 * py / plain_run:.0f} % of {plain_run * 1e3:.1f} ms")
+    if top:
+        s = io.StringIO()
+        pstats.Stats(pr, stream=s).sort_stats("tottime").print_stats(top)
+        print(s.getvalue())
+    print()
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("models", nargs="*", default=["fixed_hip", "extended"])
+    ap.add_argument("--top", type=int, default=0, help="also print the top N functions")
+    args = ap.parse_args(argv)
+    try:
+        os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
+    except (AttributeError, OSError):  # pragma: no cover
+        pass
+    load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
+    print(f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}; one core\n")
+    for m in args.models:
+        profile(m, args.top)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
