@@ -17,7 +17,7 @@ Targets (one core, BENCHMARK parameters):
    longest single study, whichever is larger) is the best a 2-core run can do.
 
 Each measured value is printed with the limit, met/not, the ratio to the
-figures measured before this round (:data:`PREVIOUS`) and, where it applies,
+earlier figures (:data:`PREVIOUS`) and, where it applies,
 to the SciPy reference route (:mod:`frontal.reference`) in the same run.
 Times are the best process CPU time of several runs, pinned to one core;
 the load average is printed because the machine may be shared.
@@ -63,7 +63,7 @@ PREVIOUS = {
     "extended_map": 2.3e-3,
     "recompute": 5.5 * 60,
 }
-"""The figures measured before this round on an idle 2-core machine (s)."""
+"""Earlier figures (s), idle 2-core machine, before the reduced-coordinate extended solve."""
 
 
 def best_cpu(fn, repeat):
@@ -209,7 +209,7 @@ def main(argv=None):
     else:
         rows.append(["full recompute (recorded)", "-", "< 3.0 min", "unknown (no data/*.json)",
                      "-", "-", ""])
-    headers = ["target", "measured", "limit", "verdict", "speed-up vs before (before/now)",
+    headers = ["target", "measured", "limit", "verdict", "speed-up vs earlier (earlier/now)",
                "vs SciPy reference", "notes"]
     widths = [max(len(str(h)), *(len(str(r[i])) for r in rows)) for i, h in enumerate(headers)]
     line = "  ".join(f"{h:<{w}}" for h, w in zip(headers, widths))
@@ -217,9 +217,10 @@ def main(argv=None):
     print("-" * len(line))
     for r in rows:
         print("  ".join(f"{str(c):<{w}}" for c, w in zip(r, widths)))
-    print("\nbefore this round: fixed-hip search 68 ms, map 70 us; extended search 0.88 s, map "
-          "2.3 ms; full recompute 5.5 min (issue figures, idle machine). A loaded machine "
-          "inflates the measured times; compare the load average above.")
+    print("\nearlier figures (idle 2-core machine, before the reduced-coordinate extended "
+          "solve): fixed-hip search 68 ms, map 70 us; extended search 0.88 s, map 2.3 ms; full "
+          "recompute 5.5 min. A loaded machine inflates the measured times; compare the load "
+          "average above.")
     met = [r[3].startswith("MET") for r in rows if r[2] != "-"]
     print(f"{sum(met)} of {len(met)} targets met")
     return 0

@@ -1,6 +1,6 @@
 """Extended model (paper Fig. 1c): free ankles and hips, massive legs.
 
-Bodies and parameters (MODEL_NOTES "Extended")
+Bodies and parameters (modelling conventions, book/conventions.md, "Extended")
     * torso + pelvis: one rigid body carrying ``1 - 2 f`` of the total mass
       ``m`` (f = ``leg_mass_fraction``, default 0.15, so 70 %), roll inertia
       I_T = m_T r_g^2 about the torso point. r_g is
