@@ -105,3 +105,13 @@ def test_half_stride_matches_general_route():
     ev_f, ev_r = fast[13][:fast[15]], ref[13][:ref[15]]
     assert np.max(np.abs(ev_f - ev_r)) < 1e-9           # touchdown and liftoff instants
     assert np.max(np.abs(fast[0] - r.state)) < 1e-7     # and it is the cycle
+
+
+def test_generated_extended_eom_is_current():
+    """frontal/models/_eom_extended.py is what the sympy derivation writes (about 20 s of sympy)."""
+    from pathlib import Path
+
+    from frontal.derive_extended import generate
+
+    path = Path(__file__).resolve().parent.parent / "frontal/models/_eom_extended.py"
+    assert path.read_text() == generate()
