@@ -83,8 +83,37 @@ def kinds_text(kinds) -> str:
     return ", ".join(f"{k} ×{n}" for k, n in s.items()) if len(s) else "none"
 
 
+def _num(v) -> str:
+    """A number for a sentence: 3 significant digits, never in exponent form."""
+    if v is None or not np.isfinite(v):
+        return "n/a"
+    a = abs(v)
+    return f"{v:.0f}" if a >= 100 else (f"{v:.1f}" if a >= 10 else f"{v:.2g}" if a >= 0.01 else f"{v:.1g}")
+
+
 def _pct(v, d=2):
-    return C.fmt(v, d) + " %" if v is not None and np.isfinite(v) else "n/a"
+    return _num(v) + " %" if v is not None and np.isfinite(v) else "n/a"
+
+
+def largest_step(g: pd.DataFrame, x: str) -> dict:
+    """The largest relative jump of ω_s,min between neighbouring points of a curve, with
+    the edge kinds on both sides (a jump is where a lower stable band appears or goes)."""
+    g = g.dropna(subset=["omega_min"]).sort_values(x)
+    if len(g) < 2:
+        return {}
+    y = g.omega_min.to_numpy()
+    r = np.abs(np.diff(y)) / y[:-1]
+    i = int(np.argmax(r))
+    k = edge_kind(g).to_numpy()
+    return {"x0": float(g[x].iloc[i]), "x1": float(g[x].iloc[i + 1]), "y0": float(y[i]),
+            "y1": float(y[i + 1]), "k0": k[i], "k1": k[i + 1], "rel": float(100 * r[i])}
+
+
+def _step_text(st: dict, x: str, unit: str) -> str:
+    if not st:
+        return ""
+    return (f"ω_s,min jumps {st['y0']:.2f} → {st['y1']:.2f} rad/s between {x} = {st['x0']:g} and "
+            f"{st['x1']:g} {unit} (edge {st['k0']} → {st['k1']})")
 
 
 # ---------------------------------------------------------------------------
@@ -778,37 +807,32 @@ def threshold_by_convention(df: pd.DataFrame) -> pd.DataFrame:
 # ---------------------------------------------------------------------------
 # the generated "why" sentences
 # ---------------------------------------------------------------------------
-def _sweep_edges(df, group, metric):
-    """Per group: the metric and the edge kinds of the group's rows."""
-    out = []
-    for key, g in df.groupby(group, dropna=False):
-        out.append({"group": key, "value": metric(g), "kinds": kinds_text(edge_kind(g))})
-    return out
-
-
 def why_inertia(inertia: pd.DataFrame) -> str:
-    rows = []
+    """C2: which rows move by more than 2 % with the torso inertia, and what ends their bands."""
+    big, small = [], []
     for (m, w), g in inertia.groupby(["model", "hip_width"]):
         a = g[g.gyration_radius == 0].set_index("mass")
         b = g[g.gyration_radius > 0].set_index("mass")
         ch = (100 * (b.omega_min / a.omega_min - 1)).dropna()
-        ka, kb = edge_kind(a.reset_index()), edge_kind(b.reset_index())
-        same = (ka.to_numpy() == kb.to_numpy()) if len(ka) == len(kb) else np.zeros(0, bool)
-        rows.append((m, w, float(ch.abs().max()) if len(ch) else math.nan,
-                     kinds_text(ka), kinds_text(kb), same))
-    big = [r for r in rows if np.isfinite(r[2]) and r[2] > 2]
-    small = [r for r in rows if np.isfinite(r[2]) and r[2] <= 2]
+        if not len(ch):
+            continue
+        at = ch.abs().idxmax()
+        ka = edge_kind(a.reset_index()).set_axis(a.index)
+        kb = edge_kind(b.reset_index()).set_axis(b.index)
+        row = (m.replace("_", " "), w, float(ch.abs().max()), at, float(a.omega_min[at]),
+               float(b.omega_min[at]), ka[at], kb[at], kinds_text(ka), kinds_text(kb))
+        (big if row[2] > 2 else small).append(row)
+    parts = [f"{m} at w = {w:g} m changes by up to {_pct(c)} (at {at:g} kg: {y0:.2f} rad/s, edge {k0}, "
+             f"without inertia; {y1:.2f} rad/s, edge {k1}, with r_g = 0.3 m; edges over the masses "
+             f"{ka} without and {kb} with)" for m, w, c, at, y0, y1, k0, k1, ka, kb in big]
+    tail = "; ".join(f"{m} at w = {w:g} m changes by at most {_pct(c)} (edges {ka})"
+                     for m, w, c, _, _, _, _, _, ka, _ in small)
     if not big:
-        return "Torso inertia moves ω_s,min by at most " + _pct(max(r[2] for r in rows)) + \
-            " in every model and width here."
-    parts = [f"{m.replace('_', ' ')} at w = {w:g} m changes by up to {_pct(c)}: without inertia "
-             f"its band ends at {ka}, with r_g = 0.3 m at {kb}" for m, w, c, ka, kb, _ in big]
-    tail = ""
-    if small:
-        tail = (f"; the rows whose band ends the same way with and without inertia change by at "
-                f"most {_pct(max(r[2] for r in small))}")
-    return ("Inertia changes what ends the band, not the flip itself: " + "; ".join(parts) +
-            tail + ".")
+        return "Torso inertia moves ω_s,min by at most 2 % everywhere: " + tail + "."
+    return ("The rows that move by more than 2 % are those whose band ends at a grazing edge or "
+            "jumps to another band: " if all("grazing" in r[8] + r[9] or r[6] != r[7] for r in big)
+            else "The rows that move by more than 2 %: ") + "; ".join(parts) + \
+        (f"; by contrast {tail}" if tail else "") + "."
 
 
 def why_stiffness(d: pd.DataFrame, stiff: pd.DataFrame) -> str:
@@ -817,7 +841,7 @@ def why_stiffness(d: pd.DataFrame, stiff: pd.DataFrame) -> str:
     d = d.assign(edges=[f"{kinds.get((r.model, r.curve, r.stiffness), '?')} at k, "
                         f"{kinds.get((r.model, r.curve, r.stiffness_x2), '?')} at 2k"
                         for r in d.itertuples()])
-    parts = [f"{e}: median {_pct(float(g.rise_pct.median()))} ({C.fmt(float(g.rise_pct.min()), 3)}–"
+    parts = [f"{e}: median {_pct(float(g.rise_pct.median()))} ({_num(float(g.rise_pct.min()))}–"
              f"{_pct(float(g.rise_pct.max()))}, {len(g)} pairs)" for e, g in d.groupby("edges")]
     per = "; ".join(f"{m.replace('_', ' ')}, w = {w:g} m: median {_pct(float(g.rise_pct.median()))}"
                     for (m, w), g in d.groupby(["model", "hip_width"]))
@@ -833,7 +857,11 @@ def why_leg_length(df: pd.DataFrame) -> str:
             continue
         var = 100 * (g2.omega_min.max() - g2.omega_min.min()) / g2.omega_min.mean()
         slope = float(np.polyfit(g2.leg_length, g2.omega_min, 1)[0])
-        rows.append((f"{m.replace('_', ' ')} ({cv})", var, slope, kinds_text(edge_kind(g))))
+        st = largest_step(g, "leg_length")
+        kt = kinds_text(edge_kind(g))
+        if st and st["rel"] > 5:
+            kt += "; " + _step_text(st, "l0", "m")
+        rows.append((f"{m.replace('_', ' ')} ({cv})", var, slope, kt))
     big = [r for r in rows if r[1] > 10]
     fall = [r for r in rows if r[2] <= 0]
     out = []
@@ -972,17 +1000,24 @@ def why_models(passive: pd.DataFrame) -> tuple:
     c15 = ""
     if "extended" in w:
         e = 100 * (w.extended / w.fixed_hip - 1)
-        c15 = (f"The extended model's band ends at {kinds_text(k.extended)}; it lies "
-               f"{', '.join(f'{s} {C.fmt(v, 2)} %' for s, v in e.dropna().items())} from the fixed hip")
-        if "omega_min_lowest" in p:
-            lw = p.pivot_table(index="set", columns="model", values="omega_min_lowest")
-            el = 100 * (lw.extended / lw.fixed_hip - 1)
-            c15 += (f" (lowest band: {', '.join(f'{s} {C.fmt(v, 2)} %' for s, v in el.dropna().items())})")
-        missing = [s for s in w.index if not np.isfinite(w.extended.get(s, np.nan))]
-        if missing:
-            c15 += f"; no stable cycle for {', '.join(missing)}"
-        c15 += ": its legs carry 30 % of the mass, so it is a different mechanism, not a copy of either."
-    return c14, c15
+        ea = 100 * (w.extended / w.fixed_ankle - 1)
+        parts = [f"{st} {e[st]:+.1f} % from the fixed hip and {ea[st]:+.1f} % from the fixed ankle "
+                 f"(edges: extended {k.extended[st]}, fixed hip {k.fixed_hip[st]}, fixed ankle "
+                 f"{k.fixed_ankle[st]})" for st in w.index if np.isfinite(e.get(st, np.nan))]
+        missing = [st for st in w.index if not np.isfinite(w.extended.get(st, np.nan))]
+        gaps = [(abs(v), st, "fixed_hip") for st, v in e.dropna().items()]
+        gaps += [(abs(v), st, "fixed_ankle") for st, v in ea.dropna().items()]
+        c15 = (f"The extended model lies {'; '.join(parts)}"
+               + (f"; no stable cycle for {', '.join(missing)}" if missing else "") + ".")
+        if gaps:
+            g_, st, ref = max(gaps)
+            ke, kr = k.extended[st], k[ref][st]
+            how = (f"the extended model's band ends at {ke} and the {ref.replace('_', ' ')}'s at {kr}"
+                   if ke != kr else f"both bands end at {ke}, at different frequencies")
+            c15 += (f" The largest gap, {_pct(g_)} ({st}, against the {ref.replace('_', ' ')}), is "
+                    f"where {how}; with 30 % of the mass in the legs the extended model is a third "
+                    "body, not a copy of either.")
+        return c14, c15
 
 
 def _event_label(ev: str) -> str:
@@ -1100,16 +1135,15 @@ def why_extended_active(passive: pd.DataFrame, active: pd.DataFrame) -> str:
     a_rel = 100 * (ac.extended / ac.fixed_hip - 1)
     ch = 100 * (ac / pa - 1)
     med = {m: float(ch[m].median()) for m in ("fixed_hip", "fixed_ankle", "extended")}
-    big = {m: v for m, v in med.items() if abs(v) >= 10}
-    tail = ("so the active ordering is the passive one (the gap of C15) plus small changes."
-            if not big else
-            f"so the {' and '.join(m.replace('_', ' ') for m in big)} moves by more than 10 %, and the "
-            "active ordering is not simply the passive one.")
-    return (f"With the stance PD the extended model's ω_s,min is {a_rel.median():+.1f} % relative to the "
-            f"controlled fixed hip (median over the sets; the paper: about −15 %), passive it was "
-            f"{p_rel.median():+.1f} %: the PDs change the "
-            f"models by {C.fmt(ch.fixed_hip.median(), 2)} % (fixed hip), {C.fmt(ch.fixed_ankle.median(), 2)} % "
-            f"(fixed ankle) and {C.fmt(ch.extended.median(), 2)} % (extended), " + tail)
+    flips = np.sign(p_rel.median()) != np.sign(a_rel.median())
+    return (f"The paper's 15 % advantage of the controlled extended model over the controlled fixed "
+            f"hip would need the stance PDs to lower the extended model by about 15 % more than the "
+            f"fixed hip. Here they change the fixed hip by {med['fixed_hip']:+.1f} %, the fixed ankle "
+            f"by {med['fixed_ankle']:+.1f} % and the extended model by {med['extended']:+.1f} % "
+            f"(medians over the sets), so the extended model's gap to the fixed hip goes from "
+            f"{p_rel.median():+.1f} % passive to {a_rel.median():+.1f} % controlled"
+            + (" (the ordering flips)" if flips else "") + ": the PDs are too weak to move "
+            "any model much (C16, C17).")
 
 
 def why_by_edges(df: pd.DataFrame, group, metric, label: str) -> str:
@@ -1135,6 +1169,28 @@ def why_threshold_order(thr_models: pd.DataFrame) -> str:
             + ", ".join(f"{w:g} rad/s ({C.fmt(r.fixed_hip, 3)} vs {C.fmt(r.fixed_ankle, 3)} m)"
                         for w, r in bad.iterrows()) + "." if len(bad) else
             "The fixed-hip threshold is larger than the fixed ankle's at every ω_n.")
+
+
+def why_mass(df: pd.DataFrame) -> str:
+    """C1: the curves that are not smooth, decreasing and significantly curved, and why."""
+    bad, good = [], 0
+    for (m, cv), g in df.groupby(["model", "curve"]):
+        g2 = g.dropna(subset=["omega_min"]).sort_values("mass")
+        if len(g2) < 3:
+            continue
+        dec = bool(np.all(np.diff(g2.omega_min) < 0))
+        p = C._quadratic_p(g2.mass.to_numpy(), g2.omega_min.to_numpy())
+        if dec and np.isfinite(p) and p < 0.05:
+            good += 1
+            continue
+        st = largest_step(g, "mass")
+        bad.append(f"{m.replace('_', ' ')} ({cv}): {'decreasing' if dec else 'not decreasing'}, "
+                   f"quadratic p = {p:.2g}; " + _step_text(st, "m", "kg"))
+    if not bad:
+        return "Every curve decreases with a significant quadratic term."
+    return ("The curves that fail the test: " + "; ".join(bad) + f". The other {good} curves are "
+            "smooth, decreasing and significantly curved: where the lowest stable band changes "
+            "along a curve, ω_s,min jumps instead of bending.")
 
 
 def why_rows(ledger: pd.DataFrame, texts: dict) -> list:

@@ -213,3 +213,15 @@ def test_a_failing_solve_becomes_a_missing_number():
     assert math.isnan(res["s"]["threshold_11"])
     nums = W.claim_numbers(res["s"], [15.0])
     assert math.isnan(nums["C8_11"]) and W.residual("C8_11", nums["C8_11"]) == W.MISSING_RESIDUAL
+
+
+def test_largest_step_finds_the_band_switch():
+    g = pd.DataFrame({"mass": [50, 60, 70, 80, 90], "omega_min": [16.0, 15.5, 15.1, 7.3, 7.1],
+                      "edge_kind": ["flip", "flip", "flip", "grazing", "grazing"]})
+    st = W.largest_step(g, "mass")
+    assert (st["x0"], st["x1"], st["k0"], st["k1"]) == (70, 80, "flip", "grazing")
+    assert st["rel"] == pytest.approx(100 * (15.1 - 7.3) / 15.1)
+    # a smooth decreasing, curved curve passes the C1 test; the jump fails it
+    smooth = g.assign(omega_min=[20.0, 17.0, 15.0, 13.8, 13.2], edge_kind="flip", model="m", curve="a")
+    assert W.why_mass(smooth).startswith("Every curve")
+    assert "jumps 15.10 → 7.30" in W.why_mass(g.assign(model="m", curve="b"))
