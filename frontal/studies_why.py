@@ -950,6 +950,11 @@ def why_threshold(fitrow_text, thr_conv: pd.DataFrame) -> str:
                f"({'; '.join(close)})"
                + (f", all of which change values the paper states ({', '.join(st_)})"
                   if st_ and all(stated_changes(n) for n in close) else "") + ".")
+        keep = r11[[not stated_changes(n) for n in r11.index]]
+        if len(keep) and st_ and all(stated_changes(n) for n in close):
+            kb = keep.assign(e=(keep.w_thr_11 / keep.eq3_11 - 1).abs()).sort_values("e").iloc[0]
+            end += (f" Keeping the paper's stated values, the closest is {kb.name}, "
+                    f"{100 * (kb.w_thr_11 / kb.eq3_11 - 1):.0f} % above eq. 3.")
     else:
         end = "so within these bounds no convention brings the threshold to eq. 3."
     return (f"At ω_n = 11 rad/s the fixed-hip threshold lies {b} above eq. 3 with the baseline "
