@@ -4,8 +4,13 @@ A chapter that tests a claim calls :func:`record` with one row per claim id
 (the paper's value, ours, the difference, a verdict and the criterion used);
 rows go to ``data/claims.csv`` (``data/claims.quick.csv`` for quick runs, so
 CI never overwrites the full results). :func:`ledger` joins them with the
-list of claims (``shared/CLAIMS.md``); a claim without a row is "not yet
+list of the paper's claims (:data:`CLAIMS`); a claim without a row is "not yet
 computed". Nothing in the ledger is typed by hand.
+
+For every "not" and "partly" verdict, the chapter "Why the paper and this
+reproduction disagree" writes one generated sentence with :func:`record_why`
+(``data/claims_why.csv``); :func:`ledger` shows it as the ``why`` column, with
+``why_link`` pointing at the section that shows its numbers.
 
 Verdicts: ``reproduced`` (our number meets the paper's statement),
 ``partly`` (same direction or order of magnitude, but outside the stated
@@ -43,7 +48,7 @@ CLAIMS = [
     ("C18", "active", "extended with stance PD: about 15 % better than the controlled fixed hip, short of the fixed ankle", "≈ 15 %"),
     ("C19", "active", "gains above the human quasi-stiffness range often destabilise all models", "trend"),
 ]
-"""(id, section, claim, paper's figure), as in ``shared/CLAIMS.md``."""
+"""(id, section, claim, paper's figure) for every claim of the paper."""
 
 CLAIM_IDS = [c[0] for c in CLAIMS]
 COLUMNS = ["id", "paper", "ours", "difference", "verdict", "criterion", "chapter"]
