@@ -11,6 +11,11 @@ lose no row. :func:`ledger` joins them with the list of claims, :data:`CLAIMS`
 by :func:`claims_list_markdown`); a claim without a row is "not yet computed".
 Nothing in the ledger is typed by hand.
 
+For every "not" and "partly" verdict, the chapter "Why the paper and this
+reproduction disagree" writes one generated sentence with :func:`record_why`
+(``data/claims_why.csv``); :func:`ledger` shows it as the ``why`` column, with
+``why_link`` pointing at the section that shows its numbers.
+
 Verdicts: ``reproduced`` (our number meets the paper's statement),
 ``partly`` (same direction or order of magnitude, but outside the stated
 value), ``not`` (contradicted), ``not yet computed``. Each row says which
