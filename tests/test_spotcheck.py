@@ -224,6 +224,20 @@ def _edge_margins(key):
     return n
 
 
+def _why_inverse(key):
+    """The baseline set's C3 number (fixed hip, k 7 -> 14 kN/m at w = 0.54 m), searched again."""
+    df, _ = _table(key)
+    row = df[(df.set == "baseline") & (df.rule == "lowest")
+             & (df.feature == "C3_fixed_hip")].iloc[0]
+    s = BENCHMARK.replace(hip_width=0.54, mass=80.0)
+    a, b = (min_stride_frequency(s.replace(stiffness=k), "fixed_hip").omega for k in (7e3, 14e3))
+    ours = 100 * (b / a - 1)
+    # both edges within 0.01 rad/s: the rise within 100 * 0.01 (1/a + b/a^2)
+    assert abs(ours - float(row.value)) <= 100 * 0.01 * (1 / a + b / a ** 2) + 1e-9, \
+        (ours, row.value)
+    return 1
+
+
 CHECKS = {
     **{k: _sweep_rows for k in ("mass_sweep", "inertia_sweep", "stiffness_sweep",
                                 "leg_length_sweep", "hip_width_sweep", "random_models_seed1",
@@ -237,7 +251,7 @@ CHECKS = {
     "leg_mass_offset": _leg_mass_offset, "design": _design,
     "linear_branches": _linear_rows, "linear_convergence": _linear_rows,
     "linear_cohort_seed1": _linear_edges, "linear_scaling": _linear_edges,
-    "why_gains": _why_gains, "edge_margins": _edge_margins,
+    "why_gains": _why_gains, "edge_margins": _edge_margins, "why_inverse": _why_inverse,
 }
 
 COMMITTED = sorted(p.stem for p in Path(DATA_DIR).glob("*.json") if not p.stem.endswith(".quick"))
