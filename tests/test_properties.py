@@ -110,7 +110,8 @@ def check_orbit(r, model, omega):
 def check_search(r, resolution):
     if r.found:
         lo, hi = r.bracket
-        assert hi == r.omega and lo < hi
+        # "none" (a scan_limit edge): stable down to the bottom of the scan, bracket collapsed
+        assert hi == r.omega and (lo < hi or r.crossing == "none")
         if r.crossing != "none":  # "none": stable down to the bottom of the scan
             assert hi - lo <= resolution * (1 + 1e-9)
         assert r.orbit is not None and r.orbit.stable and r.orbit.omega == r.omega
@@ -188,7 +189,7 @@ def test_extended_control_keys(control):
     kind, res = outcome(get_model("extended").default_gains, BENCHMARK, control)
     if kind == "ok":
         assert set(res) == {"kp_ankle", "kd_ankle", "kp_stance", "kd_stance", "kp_swing",
-                            "kd_swing"}
+                            "kd_swing", "swing_pd_ds"}  # swing_pd_ds: PD on in double support
         assert all(math.isfinite(v) and v >= 0 for v in res.values())
         if isinstance(control, dict):
             assert set(control) <= known | {"active"}
