@@ -255,6 +255,11 @@ integrator; demanding it made the line search fail near events)."""
 
 STAGNATION = 100.0
 
+MAX_RESIDUAL = 1e-5
+"""Largest residual, relative to max(1, |x|), that counts as a fixed point on
+stagnation, whatever the tolerances: a noise floor above it means the
+integrator cannot resolve the cycle (a millimetre-scale sway)."""
+
 MAX_EVENT_TRIALS = 12
 """Newton gives up after this many trial points that were not walking steps."""
 
@@ -452,7 +457,8 @@ def newton(P, x0, tol=None, max_iter=40, J0=None, jac=None):
             return NewtonOutcome(x, res, st.NO_CONVERGENCE, it, J, hist, trials, tol)
         lam = 1.0
         accepted = False
-        floor = res <= STAGNATION * noise
+        scale = max(1.0, float(np.max(np.abs(x))))
+        floor = res <= min(STAGNATION * noise, MAX_RESIDUAL * scale)
         for k in range(14):
             xt = x + lam * dx
             ft, s = P(xt)
@@ -472,7 +478,7 @@ def newton(P, x0, tol=None, max_iter=40, J0=None, jac=None):
                     return NewtonOutcome(x, res, st.NO_CONVERGENCE, it, J, hist, trials, tol)
             lam *= 0.5
         if not accepted:
-            if fresh and res <= STAGNATION * noise:
+            if fresh and floor:
                 stagnated = True  # at the noise floor: no resolvable decrease left
                 break
             if fresh:

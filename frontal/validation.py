@@ -31,6 +31,10 @@ from collections.abc import Mapping
 import numpy as np
 
 MIN_RTOL = 1e-13
+MAX_TOL = 1e-3
+"""Loosest integrator tolerances (rtol, and atol in m, rad, m/s, rad/s) accepted: the
+stable cycles sway by millimetres, and Newton stops at the map's noise, which
+scales with the tolerances, so looser ones would pass noise off as an orbit."""
 """Smallest relative integrator tolerance (a few float spacings above 2.2e-16)."""
 
 MIN_RELATIVE_RESOLUTION = 1e-9
@@ -137,9 +141,9 @@ def omega(value, name="omega") -> float:
 
 
 def tolerances(rtol, atol) -> tuple[float, float]:
-    """Integrator tolerances: ``MIN_RTOL <= rtol < 1`` and ``0 < atol < 1``."""
-    rtol = number("rtol", rtol, MIN_RTOL, 1, hi_open=True)
-    atol = number("atol", atol, 0, 1, lo_open=True, hi_open=True)
+    """Integrator tolerances: ``MIN_RTOL <= rtol <= MAX_TOL`` and ``0 < atol <= MAX_TOL``."""
+    rtol = number("rtol", rtol, MIN_RTOL, MAX_TOL)
+    atol = number("atol", atol, 0, MAX_TOL, lo_open=True)
     return rtol, atol
 
 
@@ -191,9 +195,9 @@ def search_options(*, omega_max, omega_min, step, resolution, rtol=None, atol=No
     out = {"omega_max": omega_max, "omega_min": omega_min, "step": step,
            "resolution": resolution}
     if rtol is not None:
-        out["rtol"] = number("rtol", rtol, MIN_RTOL, 1, hi_open=True)
+        out["rtol"] = number("rtol", rtol, MIN_RTOL, MAX_TOL)
     if atol is not None:
-        out["atol"] = number("atol", atol, 0, 1, lo_open=True, hi_open=True)
+        out["atol"] = number("atol", atol, 0, MAX_TOL, lo_open=True)
     return out
 
 
@@ -349,4 +353,4 @@ def check_search(params, model_name, *, control=None, omega_max=None, omega_min=
 
 __all__ = ["number", "integer", "flag", "word_flag", "choice", "omega", "tolerances", "guess",
            "orbit_options", "search_options", "gains", "sweep_options", "finite_list",
-           "chapter_parameters", "check_orbit", "check_search", "model_params", "model", "MIN_RTOL", "MIN_RELATIVE_RESOLUTION", "MAX_ITERATIONS"]
+           "chapter_parameters", "check_orbit", "check_search", "model_params", "model", "MIN_RTOL", "MAX_TOL", "MIN_RELATIVE_RESOLUTION", "MAX_ITERATIONS"]

@@ -101,9 +101,12 @@ def check_orbit(r, model, omega, rtol=1e-10, atol=1e-12):
     if r.exists:
         dim = get_model(model).section_dim
         assert r.state.shape == (dim,) and np.all(np.isfinite(r.state))
-        # Newton stops at the map's noise or stagnates within STAGNATION times it
-        noise = orbits.NOISE_FACTOR * (rtol * max(1.0, float(np.max(np.abs(r.state)))) + atol)
-        assert r.residual <= max(1e-6, 1.01 * orbits.STAGNATION * noise)
+        # Newton stops at the map's noise, or stagnates within STAGNATION times it but
+        # never above MAX_RESIDUAL (relative), whatever the tolerances
+        scale = max(1.0, float(np.max(np.abs(r.state))))
+        noise = orbits.NOISE_FACTOR * (rtol * scale + atol)
+        assert r.residual <= 1.01 * max(noise, min(orbits.STAGNATION * noise,
+                                                   orbits.MAX_RESIDUAL * scale))
         if len(r.multipliers):
             assert np.all(np.isfinite(r.multipliers)) and len(r.multipliers) == dim
             assert r.stable == (r.max_multiplier < 1)

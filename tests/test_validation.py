@@ -257,3 +257,11 @@ def test_min_hip_width_refuses_unresolvable_brackets(kw, name):
 
     with pytest.raises(ValueError, match=name):
         min_hip_width(ModelParams(**BASE), "fixed_hip", **kw)
+
+
+@pytest.mark.parametrize("kw, name", [({"rtol": 1e-2}, "rtol"), ({"atol": 0.5}, "atol"),
+                                      ({"rtol": 0.5, "atol": 0.5}, "rtol")])
+def test_tolerances_too_loose_to_resolve_a_cycle_are_refused(kw, name):
+    # rtol = 0.5 once let Newton stop at a residual of 1.8 (the map's "noise") and call it an orbit
+    with pytest.raises(ValueError, match=name):
+        periodic_orbit(ModelParams(**BASE), "fixed_hip", 20.0, **kw)
