@@ -1,8 +1,8 @@
 """frontal: minimum stride frequency for frontal-plane stability of bipedal SLIP models.
 
 Reproduces Karunanayaka & Rezazadeh, "Estimation of Minimum Stride Frequency
-for the Frontal Plane Stability of Bipedal Systems". Conventions:
-``shared/MODEL_NOTES.md`` (summarised in the book's Models chapter).
+for the Frontal Plane Stability of Bipedal Systems". Conventions: the
+book's "Modelling conventions" appendix (``book/conventions.md``).
 """
 import types
 
@@ -12,7 +12,7 @@ from .models import MODEL_NAMES, get_model
 from .orbits import OrbitResult, periodic_orbit
 from .search import MinFrequencyResult, min_hip_width, min_stride_frequency
 from . import simulate, sweep  # noqa: E402
-from .simulate import Trajectory
+from .simulate import Trajectory, simulate_orbit
 from .sweep import map_points
 
 
@@ -29,7 +29,7 @@ class _CallableModule(types.ModuleType):
 simulate.__class__ = _CallableModule
 sweep.__class__ = _CallableModule
 
-__version__ = "0.1.0"
+from ._version import __version__  # noqa: E402
 
 
 def stability_map(params, model="fixed_hip", omegas=None, **kw):
@@ -41,5 +41,5 @@ def stability_map(params, model="fixed_hip", omegas=None, **kw):
 
 __all__ = ["ModelParams", "BENCHMARK", "GRAVITY", "MODEL_NAMES", "get_model", "predict",
            "periodic_orbit", "OrbitResult", "min_stride_frequency", "MinFrequencyResult",
-           "min_hip_width", "simulate", "Trajectory", "sweep", "map_points", "stability_map",
+           "min_hip_width", "simulate", "simulate_orbit", "Trajectory", "sweep", "map_points", "stability_map",
            "__version__"]

@@ -476,7 +476,7 @@ class Cache:
     def save(self, frame: pd.DataFrame, params, runtime: float = math.nan,
              extra: dict | None = None, code: dict | None = None) -> CacheEntry:
         """Write ``frame`` and its metadata atomically (table first, record last)."""
-        from . import __version__
+        from ._version import __version__
 
         payload = _table_bytes(frame, self.fmt)
         meta = {"key": self.key, "parameters": _normalise(params),

@@ -7,7 +7,7 @@ in the quick-run directory for quick runs (so CI never overwrites the full
 results), and to the scratch directory otherwise (see :mod:`frontal.cache`).
 The read-merge-write runs under a file lock, so chapters recording at once
 lose no row. :func:`ledger` joins them with the
-list of claims (``shared/CLAIMS.md``); a claim without a row is "not yet
+list of claims (the book's claims appendix); a claim without a row is "not yet
 computed". Nothing in the ledger is typed by hand.
 
 Verdicts: ``reproduced`` (our number meets the paper's statement),
@@ -47,7 +47,7 @@ CLAIMS = [
     ("C18", "active", "extended with stance PD: about 15 % better than the controlled fixed hip, short of the fixed ankle", "≈ 15 %"),
     ("C19", "active", "gains above the human quasi-stiffness range often destabilise all models", "trend"),
 ]
-"""(id, section, claim, paper's figure), as in ``shared/CLAIMS.md``."""
+"""(id, section, claim, paper's figure), as in the book's claims appendix."""
 
 CLAIM_IDS = [c[0] for c in CLAIMS]
 COLUMNS = ["id", "paper", "ours", "difference", "verdict", "criterion", "chapter"]

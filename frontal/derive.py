@@ -11,7 +11,7 @@ with M qdd + h = Q) and the energy follow by differentiation.
 committed file equals a fresh derivation, and the energy tests check the
 result physically.
 
-Conventions (MODEL_NOTES): x lateral, y up; the stance foot is at the origin
+Conventions (book/conventions.md): x lateral, y up; the stance foot is at the origin
 and the swing leg is on the +x side (the mirror map restores this after each
 step).
 

@@ -1,6 +1,6 @@
 """Equations of motion of the extended model (paper Fig. 1c), derived once with sympy.
 
-Bodies (MODEL_NOTES "Extended")
+Bodies (book/conventions.md, "Extended")
     * torso + pelvis: one rigid body, mass ``mT`` at the torso point, roll
       inertia ``IT`` about it; the pelvis is a bar of half width ``rho`` whose
       centre sits ``d`` below the torso point along the pelvis normal;

@@ -1,4 +1,4 @@
-"""The neutral-length clock l_n(t) (paper Fig. 2, MODEL_NOTES "Neutral length").
+"""The neutral-length clock l_n(t) (paper Fig. 2, book/conventions.md, "Neutral length").
 
 Leg phase phi = (t/T + offset) mod 1. Swing retraction occupies phi in [0, s);
 there l_n = l0 - Delta h(phi/s) with h(u) = S(2u) (u <= 1/2), S(2 - 2u)

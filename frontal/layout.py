@@ -18,7 +18,7 @@ from .params import GRAVITY, ModelParams, check_omega
 N_P = 23
 
 FALL_ANGLE = math.radians(60.0)
-"""Tilt beyond which a cycle counts as a fall (MODEL_NOTES)."""
+"""Tilt beyond which a cycle counts as a fall (book/conventions.md)."""
 
 
 def pack(params: ModelParams, omega: float, gains=None, variant: int = 0) -> np.ndarray:

@@ -1,6 +1,6 @@
 """Symmetric periodic orbits and their Poincare multipliers.
 
-Section (MODEL_NOTES): the clock time at which the swing leg is at mid-swing
+Section (book/conventions.md): the clock time at which the swing leg is at mid-swing
 (phase s/2), in single support. The map is P = mirror o flow over T/2; the
 mirror is applied by the model's reset at the stance switch, so a fixed point
 of P is the symmetric period-one cycle.
@@ -17,6 +17,7 @@ from . import validation
 from .engine import integrate
 from .layout import P_T, pack
 from .models import get_model
+from .models.base import register_shooting
 from .params import ModelParams, check_omega
 
 DEFAULT_RTOL = 1e-10
@@ -212,13 +213,6 @@ class OrbitResult:
         d.update({f"t_{k}": v for k, v in self.durations.items()})
         d.update({f"margin_{k}": m.value for k, m in self.margins.items()})
         return d
-
-    def simulate(self, strides=3, **kw):
-        """Simulate ``strides`` strides from the section state (see :func:`frontal.simulate`)."""
-        from .simulate import simulate
-
-        return simulate(self.params, self.model, self.omega, state=self.state,
-                        strides=strides, control=self.control, **kw)
 
     def __repr__(self):
         mu = ", ".join(f"{abs(m):.4f}" for m in (self.multipliers if self.multipliers is not None else [])[:3])
@@ -656,3 +650,9 @@ def shoot(P, params: ModelParams, guess=None, method="newton", control=None, tol
         result.margins = compute(P, x)
     result.nmaps = P.nmaps
     return result
+
+
+# The model layer seeds expensive initial states (extended model) with these;
+# it may not import this module, so the tools are handed down.
+register_shooting(MapContext=MapContext, newton=newton, settle=settle,
+                  periodic_orbit=periodic_orbit)

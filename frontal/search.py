@@ -27,6 +27,7 @@ import pandas as pd
 from . import margins as mg
 from . import status as st
 from . import validation
+from .validation import default_omega_max  # noqa: F401  (re-exported)
 from .continuation import Band, ContinuationSettings, Edge, arclength
 from .models import get_model
 from .orbits import OrbitResult, multiplier_kind, periodic_orbit
@@ -165,11 +166,6 @@ class MinFrequencyResult:
         return (f"MinFrequencyResult({self.model}: omega_min={self.omega:.3f} rad/s "
                 f"({self.omega_hz:.3f} Hz), edge={self.crossing}{ev}, "
                 f"upper_edge={self.upper_edge:.3f}, bands={self.n_bands})")
-
-
-def default_omega_max(params: ModelParams) -> float:
-    """Top of the downward scan: 2.5 x the paper's prediction omega_n + omega_p."""
-    return 2.5 * (params.natural_frequency + params.pendulum_frequency)
 
 
 def _dominant(r: OrbitResult):

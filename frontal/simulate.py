@@ -180,3 +180,10 @@ def simulate(params: ModelParams, model="fixed_hip", omega: float = 20.0, state=
 
 
 __all__ = ["simulate", "Trajectory", "MAX_STEPS"]
+
+
+def simulate_orbit(orbit, strides: float = 3, **kw) -> Trajectory:
+    """Simulate ``strides`` strides from the section state of ``orbit`` (an
+    :class:`frontal.orbits.OrbitResult`), with its model, frequency and control."""
+    return simulate(orbit.params, orbit.model, orbit.omega, state=orbit.state,
+                    strides=strides, control=orbit.control, **kw)

@@ -1,4 +1,4 @@
-"""Reasons a run is not a walking cycle (MODEL_NOTES "Not a walking cycle")."""
+"""Reasons a run is not a walking cycle (book/conventions.md, "Not a walking cycle")."""
 
 OK = 0
 FLIGHT = 1

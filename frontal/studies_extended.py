@@ -158,7 +158,7 @@ def extended_sensitivity(params=BENCHMARK, offsets=(0.2, 0.3, 0.4),
                          swing_gains=(300.0, 400.0, 500.0)) -> pd.DataFrame:
     """Effect of the leg-mass offset l_m and the swing-hip K_P on the extended model.
 
-    MODEL_NOTES asks to show the effect of the chosen l_m; the paper gives
+    The conventions ask to show the effect of the chosen l_m; the paper gives
     K_P only as a range (300-500 N m/rad). One row per case with the
     first-band and lowest-band omega_min (rad/s) and the bands.
     Benchmark (computed): l_m 0.2 / 0.3 / 0.4 m -> lowest edge 13.65 / 14.35 /

@@ -320,6 +320,11 @@ RULES = ("lowest", "first")
 MAX_POINTS = 1_000_000
 
 
+def default_omega_max(params) -> float:
+    """Top of the downward scan: 2.5 x the paper's prediction omega_n + omega_p."""
+    return 2.5 * (params.natural_frequency + params.pendulum_frequency)
+
+
 def check_search(params, model_name, *, control=None, omega_max=None, omega_min=None, step=None,
                  resolution=0.01, rtol=None, atol=None, rule=None, step_min=None,
                  max_points=None) -> dict:
@@ -332,8 +337,6 @@ def check_search(params, model_name, *, control=None, omega_max=None, omega_min=
     m = model(model_name)
     m.default_gains(params, control)
     if omega_max is None:
-        from .search import default_omega_max
-
         omega_max = default_omega_max(params)
     out = search_options(omega_max=omega_max, omega_min=omega_min, step=step,
                          resolution=resolution, rtol=rtol, atol=atol)

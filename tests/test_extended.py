@@ -251,7 +251,7 @@ def test_mass_scaling_with_scaled_gains():
 
     The equations depend on m and k only through k/m when every force scales
     with m (b = 2 zeta sqrt(k m), I = m_T r_g^2, leg masses f m) -- but the
-    paper's PD gains are absolute (N m/rad), so MODEL_NOTES' invariant holds
+    paper's PD gains are absolute (N m/rad), so the conventions' invariant holds
     for the extended model only with gains proportional to m.
     """
     half = BENCHMARK.replace(mass=40.0, stiffness=5000.0)

@@ -77,3 +77,30 @@ class Model:
     tilt_name: str = "theta"
     description: str = ""
     extra: dict = field(default_factory=dict)
+
+
+_SHOOTING: dict = {}
+"""Shooting tools handed down by the analysis layer (see :func:`register_shooting`)."""
+
+
+def register_shooting(**tools) -> None:
+    """Hand the model layer the analysis layer's shooting tools.
+
+    :mod:`frontal.orbits` calls this when it is imported (importing
+    :mod:`frontal` does) with ``MapContext``, ``newton``, ``settle`` and
+    ``periodic_orbit``. A model whose ``initial_state`` has no cheap closed
+    form (the extended model seeds by continuation from the fixed-hip cycle)
+    looks them up with :func:`shooting`, so the model layer never imports the
+    analysis layer.
+    """
+    _SHOOTING.update(tools)
+
+
+def shooting(name: str):
+    """The shooting tool ``name`` registered by :func:`register_shooting`."""
+    try:
+        return _SHOOTING[name]
+    except KeyError:
+        raise RuntimeError(f"shooting tool {name!r} is not registered: import frontal.orbits "
+                           "(importing frontal does) before asking a model for a seeded "
+                           "initial state") from None

@@ -1,6 +1,6 @@
 """Extended model (paper Fig. 1c): free ankles and hips, massive legs.
 
-Bodies and parameters (MODEL_NOTES "Extended")
+Bodies and parameters (book/conventions.md, "Extended")
     * torso + pelvis: one rigid body carrying ``1 - 2 f`` of the total mass
       ``m`` (f = ``leg_mass_fraction``, default 0.15, so 70 %), roll inertia
       I_T = m_T r_g^2 about the torso point. r_g is
@@ -75,7 +75,7 @@ from ..params import GRAVITY
 from ._eom_extended import (ext_bias, ext_energy, ext_foot1_jacobian, ext_foot1_state,
                             ext_foot2_jacobian, ext_foot2_state, ext_mass_matrix,
                             ext_momentum, ext_points, ext_torso_from_foot)
-from .base import Model
+from .base import Model, shooting
 
 SS, DS = 0, 1
 LEVEL, LOCKED = 0, 1
@@ -535,7 +535,7 @@ SEED_FACTORS = (1.4, 1.3, 1.5, 1.2, 1.6, 1.1, 1.7, 1.0, 1.8)
 
 
 def _ctx(params, omega, p):
-    from ..orbits import MapContext
+    MapContext = shooting("MapContext")
 
     q = np.array(p, dtype=float)
     q[P_T] = 2.0 * math.pi / omega
@@ -562,7 +562,7 @@ def locked_model():
 def _solve_at(params, omega, p, guess, settle_first=0):
     """Newton shooting at ``omega`` from ``guess`` (after ``settle_first`` map
     iterations); the state or ``None``."""
-    from ..orbits import newton, settle
+    newton, settle = shooting("newton"), shooting("settle")
 
     ctx = _ctx(params, omega, p)
     x0 = np.asarray(guess, dtype=float)
@@ -581,7 +581,7 @@ def _seed(params, p):
        per leg (nearly the massless-leg cycle) up to ``leg_mass_fraction``
        (steps halved on failure), at the same omegas.
     """
-    from ..orbits import periodic_orbit
+    periodic_orbit = shooting("periodic_orbit")
 
     base = params.natural_frequency + params.pendulum_frequency
     mapped = []

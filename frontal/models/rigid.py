@@ -7,7 +7,7 @@ single support (phase 0)
     y = [l, theta, l_dot, theta_dot, l_sw]: stance length, tilt (stance-leg
     tilt for the fixed hip, pelvis tilt for the fixed ankle), their rates
     and the swing leg's length, which obeys F = 0,
-    l_sw_dot = l_n_dot + (k/b)(l_n - l_sw) (MODEL_NOTES "Contact").
+    l_sw_dot = l_n_dot + (k/b)(l_n - l_sw) (book/conventions.md, "Contact").
 double support (phase 1)
     y = [l, theta, l_dot, 0, l_2]: theta is frozen by the two contacts and
     the body moves along the one direction left (along the legs for the
@@ -132,7 +132,7 @@ def reset(phase, k, t, y, psi, p):
     if phase == SS:
         if k == 0:
             # plastic impact, J = [0, 1]: the impulse kills theta_dot and,
-            # through M, changes l_dot by (M12/M11) theta_dot (MODEL_NOTES)
+            # through M, changes l_dot by (M12/M11) theta_dot (book/conventions.md)
             m11, m12, m22 = _mass(y[0], y[1], p)
             y[2] = y[2] + m12 / m11 * y[3]
             y[3] = 0.0
