@@ -228,7 +228,7 @@ def synthetic_row(i, rng):
 def section_memory(quick):
     import pandas as pd
 
-    from frontal.sweep import _params_key, sweep
+    from frontal.sweeps import _params_key, sweep
 
     print("=== (d) memory of a sweep result table ===")
     n = 10_000

@@ -4,32 +4,14 @@ Reproduces Karunanayaka & Rezazadeh, "Estimation of Minimum Stride Frequency
 for the Frontal Plane Stability of Bipedal Systems". Conventions: the
 book's "Modelling conventions" appendix (``book/conventions.md``).
 """
-import types
-
 from . import predict
 from .params import BENCHMARK, GRAVITY, ModelParams
 from .models import MODEL_NAMES, get_model
 from .orbits import OrbitResult, periodic_orbit
 from .search import MinFrequencyResult, min_hip_width, min_stride_frequency
-from . import simulate, sweep  # noqa: E402
-from .simulate import Trajectory, simulate_orbit
-from .sweep import map_points
-
-
-class _CallableModule(types.ModuleType):
-    """A module that is also its main function: ``frontal.simulate(...)`` and
-    ``frontal.simulate.Trajectory``, ``frontal.sweep(...)`` and
-    ``frontal.sweep.map_points`` both work, and ``import frontal.sweep as s``
-    still gives the module."""
-
-    def __call__(self, *args, **kwargs):
-        return getattr(self, self.__name__.rsplit(".", 1)[1])(*args, **kwargs)
-
-
-simulate.__class__ = _CallableModule
-sweep.__class__ = _CallableModule
-
-from ._version import __version__  # noqa: E402
+from .simulation import Trajectory, simulate, simulate_orbit
+from .sweeps import map_points, sweep
+from ._version import __version__
 
 
 def stability_map(params, model="fixed_hip", omegas=None, **kw):
@@ -41,5 +23,5 @@ def stability_map(params, model="fixed_hip", omegas=None, **kw):
 
 __all__ = ["ModelParams", "BENCHMARK", "GRAVITY", "MODEL_NAMES", "get_model", "predict",
            "periodic_orbit", "OrbitResult", "min_stride_frequency", "MinFrequencyResult",
-           "min_hip_width", "simulate", "simulate_orbit", "Trajectory", "sweep", "map_points", "stability_map",
-           "__version__"]
+           "min_hip_width", "simulate", "simulate_orbit", "Trajectory", "sweep", "map_points",
+           "stability_map", "__version__"]

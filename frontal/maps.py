@@ -3,7 +3,7 @@
 Each column of the map (one value of the second parameter) is one task: the
 cycle is followed down the stride-frequency axis by continuation (each solve
 warm-started from the previous), so a column costs little more than its
-orbits. Columns run through :func:`frontal.sweep.map_points` (all cores, any
+orbits. Columns run through :func:`frontal.sweeps.map_points` (all cores, any
 executor, progress bar, checkpoints).
 """
 from __future__ import annotations
@@ -57,7 +57,7 @@ def stability_map(params: ModelParams, model="fixed_hip", omegas=None, executor=
     omegas : array_like
         Stride frequencies (rad/s).
     executor, progress, checkpoint
-        As in :func:`frontal.sweep.map_points`.
+        As in :func:`frontal.sweeps.map_points`.
     control : dict, optional
         Active stance control.
     **grid
@@ -72,7 +72,7 @@ def stability_map(params: ModelParams, model="fixed_hip", omegas=None, executor=
         ``dominant`` (flip / fold / complex / none) and, where there is no
         walking cycle, ``reason``.
     """
-    from .sweep import map_points
+    from .sweeps import map_points
 
     from . import validation
 

@@ -146,7 +146,7 @@ def model_panels(df, x, xlabel, by="curve", models=("fixed_hip", "fixed_ankle"),
 
 
 def animate(traj, frames=40, interval=60, figsize=(4.2, 3.6), dpi=70):
-    """A small matplotlib animation of a :class:`frontal.simulate.Trajectory` stick figure.
+    """A small matplotlib animation of a :class:`frontal.simulation.Trajectory` stick figure.
 
     Returns a ``FuncAnimation``; ``anim.to_jshtml()`` embeds it in a page.
     """

@@ -46,12 +46,12 @@ def derived_columns(df: pd.DataFrame) -> pd.DataFrame:
 def run_min_frequency(params_list, model, progress=False, **kw) -> pd.DataFrame:
     """One row per parameter set: its fields and ``min_stride_frequency(...).to_dict()``.
 
-    Uses :func:`frontal.sweep.sweep` when it is available (parallel,
+    Uses :func:`frontal.sweeps.sweep` when it is available (parallel,
     checkpointed), else a plain loop with the same output.
     """
     params_list = list(params_list)
     try:
-        from .sweep import sweep
+        from .sweeps import sweep
     except ImportError:
         sweep = None
     if sweep is not None:
@@ -203,11 +203,11 @@ def _threshold_task(item) -> dict:
 def map_thresholds(items) -> list[float]:
     """:func:`frontal.search.min_hip_width` for many ``(params, model, lo, hi, resolution)``.
 
-    Runs on :func:`frontal.sweep.map_points` (all cores) when available.
+    Runs on :func:`frontal.sweeps.map_points` (all cores) when available.
     """
     items = list(items)
     try:
-        from .sweep import map_points
+        from .sweeps import map_points
     except ImportError:
         return [_threshold_task(it)["w_min"] for it in items]
     df = map_points(_threshold_task, items, progress=False,

@@ -38,9 +38,9 @@ def _compare_one(item, active=False, all_bands=True) -> dict:
 def comparison_study(active=False, recompute=False, quick=False, executor=None):
     """omega_s,min of the three models for the five sets, passive or active.
 
-    One task per parameter set on :func:`frontal.sweep.map_points` (all cores).
+    One task per parameter set on :func:`frontal.sweeps.map_points` (all cores).
     """
-    from .sweep import map_points
+    from .sweeps import map_points
 
     sets = _sets(quick)
     p = {"sets": {k: v.to_dict() for k, v in sets.items()}, "active": bool(active),
@@ -75,7 +75,7 @@ def _edge_cols(r) -> dict:
 def gain_study(recompute=False, quick=False, models=("fixed_hip", "fixed_ankle", "extended"),
                executor=None):
     """omega_s,min at the benchmark set against multiples of the paper's stance gains."""
-    from .sweep import map_points
+    from .sweeps import map_points
 
     factors = (1.0, 4.0) if quick else GAIN_FACTORS
     models = ("fixed_hip", "fixed_ankle") if quick else models
@@ -197,7 +197,7 @@ def _offset_point(lm) -> dict:
 
 def leg_mass_offset_study(recompute=False, quick=False, executor=None):
     """Extended model: omega_s,min at the benchmark set against the leg-mass offset l_m."""
-    from .sweep import map_points
+    from .sweeps import map_points
 
     offsets = (0.3,) if quick else LEG_MASS_OFFSETS
 

@@ -159,7 +159,7 @@ def cohort(frame: pd.DataFrame, executor=None) -> pd.DataFrame:
     (``difference``) and first-to-first (``difference_first_band``), and the
     linear band structure.
     """
-    from .sweep import map_points
+    from .sweeps import map_points
 
     fields = list(ModelParams.__dataclass_fields__)
     items, keep = [], []
@@ -201,7 +201,7 @@ def scaling(base: ModelParams = BENCHMARK, omega_ns=None, leg_lengths=None, mode
     only change along omega_n; the hip width scales with the leg so that the
     geometry (and the tilt dynamics' shape) stays similar along l0.
     """
-    from .sweep import map_points
+    from .sweeps import map_points
 
     omega_ns = [8.0, 10.0, 12.0, 14.0, 16.0, 18.0, 20.0] if omega_ns is None else omega_ns
     leg_lengths = [0.7, 0.85, 1.0, 1.2] if leg_lengths is None else leg_lengths

@@ -198,7 +198,7 @@ def far_gain_study(recompute=False, quick=False, params=BENCHMARK, executor=None
     :data:`FAR_OMEGA_FLOOR`. The passive value is the row with factor 0.
     """
     from .studies import _cached
-    from .sweep import map_points
+    from .sweeps import map_points
 
     factors = (1.0, 16.0) if quick else FAR_FACTORS
     ext = () if quick else (1.0, 4.0, 16.0)
@@ -583,7 +583,7 @@ def _collect(res: dict, items, executor):
     A solve that raised is stored as nan (its claim numbers then get the
     missing residual), keyed by its item, since an error row has no task name.
     """
-    from .sweep import map_points
+    from .sweeps import map_points
 
     out = map_points(_solve_task, items, executor=executor, progress=False,
                      key=lambda it: (it[0], it[1]))
@@ -622,7 +622,7 @@ def inverse_study(recompute=False, quick=False, executor=None, top=3):
     Stage 3: the extended model's options (:data:`EXTENDED_OPTIONS`: leg-mass
     offset, swing-hip PD kept on in double support) at the baseline and at the
     best set. The ω_s,min rule (:data:`RULES`) is applied to every search
-    of every set. All solves run on :func:`frontal.sweep.map_points`.
+    of every set. All solves run on :func:`frontal.sweeps.map_points`.
 
     Returns the cache entry of a long table: one row per (set, rule, extended
     option, feature) with the claim number and its normalised residual.

@@ -13,7 +13,7 @@ from frontal.layout import pack
 from frontal.models import get_model, rigid
 from frontal.orbits import MapContext
 from frontal.search import min_stride_frequency
-from frontal.simulate import simulate
+from frontal.simulation import simulate
 
 ROOT = Path(__file__).resolve().parent.parent
 MODELS = ["fixed_hip", "fixed_ankle"]

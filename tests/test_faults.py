@@ -49,7 +49,7 @@ def _run(code: str, timeout=120, **env):
 # --------------------------------------------------------------------------- sweeps
 SWEEP = """
 import os, sys, time
-from frontal.sweep import map_points
+from frontal.sweeps import map_points
 
 def slow_square(x):
     time.sleep(0.02)
@@ -217,7 +217,7 @@ def test_damaged_cache_is_reported_and_recomputed(tmp_path, kind, capsys):
 
 @pytest.mark.parametrize("payload", [b"\x80\x05garbage", b"", b"\x80\x04N."])
 def test_damaged_checkpoint_is_named(tmp_path, payload):
-    from frontal.sweep import map_points
+    from frontal.sweeps import map_points
 
     ck = tmp_path / "points.ckpt"
     ck.write_bytes(payload)

@@ -52,10 +52,15 @@ def test_band_summary_is_consistent():
 
 def test_top_level_api():
     import frontal
-    import frontal.sweep as sweep_module
+    import frontal.sweeps as sweep_module
+
+    import inspect
 
     assert sweep_module.map_points is frontal.map_points
+    # plain functions, not callable modules
+    for f in (frontal.simulate, frontal.sweep, frontal.map_points, frontal.simulate_orbit):
+        assert inspect.isfunction(f), f
     tr = frontal.simulate(BENCHMARK, "fixed_ankle", 20.0, strides=1)
-    assert isinstance(tr, frontal.simulate.Trajectory)
+    assert isinstance(tr, frontal.simulation.Trajectory)
     df = frontal.sweep([BENCHMARK], "fixed_ankle", executor="serial", progress=False)
     assert df.omega_min.iloc[0] == pytest.approx(min_stride_frequency(BENCHMARK, "fixed_ankle").omega)

@@ -23,7 +23,7 @@ from frontal.models import get_model
 from frontal.orbits import periodic_orbit
 from frontal.params import LIMITS
 from frontal.search import min_stride_frequency
-from frontal.sweep import sweep
+from frontal.sweeps import sweep
 
 BOUND_S = 60.0
 """No single call may take longer than this (a hang fails the test)."""

@@ -1,4 +1,4 @@
-"""frontal.sweep: serial vs dask cluster, resumable checkpoints, recorded failures."""
+"""frontal.sweeps: serial vs dask cluster, resumable checkpoints, recorded failures."""
 import math
 import os
 import pickle
@@ -8,9 +8,9 @@ import pandas as pd
 import pytest
 
 import frontal.search as search
-import frontal.sweep as sw
+import frontal.sweeps as sw
 from frontal import BENCHMARK
-from frontal.sweep import load_checkpoint, map_points, sweep
+from frontal.sweeps import load_checkpoint, map_points, sweep
 
 FAST = dict(resolution=0.2)
 POINTS = [BENCHMARK.replace(stiffness=k) for k in (10_000.0, 12_000.0, 14_000.0)]

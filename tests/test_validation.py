@@ -12,7 +12,7 @@ from frontal.maps import stability_map
 from frontal.models import get_model
 from frontal.orbits import periodic_orbit
 from frontal.search import min_stride_frequency
-from frontal.sweep import load_checkpoint, sweep
+from frontal.sweeps import load_checkpoint, sweep
 
 BASE = dict(mass=80.0, stiffness=1e4, leg_length=0.9, hip_width=0.45)
 

@@ -101,7 +101,7 @@ def load_checkpoint(path) -> tuple[dict, dict]:
                          f"({type(exc).__name__}: {exc}); delete it to start afresh") from None
     if not isinstance(data, dict) or data.get("version") != CHECKPOINT_VERSION \
             or not isinstance(data.get("rows"), dict) or not isinstance(data.get("meta", {}), dict):
-        raise ValueError(f"checkpoint {path} is not a frontal.sweep checkpoint "
+        raise ValueError(f"checkpoint {path} is not a frontal.sweeps checkpoint "
                          f"(version {CHECKPOINT_VERSION}); delete it or use another file")
     return data.get("meta", {}), data["rows"]
 
