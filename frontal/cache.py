@@ -62,7 +62,9 @@ from typing import Callable
 import numpy as np
 import pandas as pd
 
-ROOT = Path(__file__).resolve().parent.parent
+PKG_DIR = Path(__file__).resolve().parent
+"""The package directory (``frontal/``): :data:`CORE_MODULES` are paths inside it."""
+ROOT = PKG_DIR.parent
 DATA_DIR = ROOT / "data"
 """Default cache directory: ``data/`` at the repository root (committed with the book)."""
 
@@ -160,7 +162,7 @@ study part of a fingerprint."""
 def core_files(pkg=None) -> list[Path]:
     """The source files of :data:`CORE_MODULES` in package directory ``pkg`` (default:
     this package), sorted by their path inside the package."""
-    pkg = Path(pkg) if pkg is not None else Path(__file__).resolve().parent
+    pkg = Path(pkg) if pkg is not None else PKG_DIR
     out = set()
     for m in CORE_MODULES:
         if m.endswith("/*"):
@@ -172,7 +174,7 @@ def core_files(pkg=None) -> list[Path]:
 
 def core_hash(pkg=None) -> str:
     """SHA-256 of the numerical core's sources (contents and package-relative paths)."""
-    pkg = Path(pkg) if pkg is not None else Path(__file__).resolve().parent
+    pkg = Path(pkg) if pkg is not None else PKG_DIR
     h = hashlib.sha256()
     for p in core_files(pkg):
         h.update(p.relative_to(pkg).as_posix().encode() + b"\0")
@@ -183,7 +185,7 @@ def core_hash(pkg=None) -> str:
 def _core_module_names() -> set:
     names = set()
     for p in core_files():
-        rel = p.relative_to(Path(__file__).resolve().parent).with_suffix("")
+        rel = p.relative_to(PKG_DIR).with_suffix("")
         names.add("frontal." + ".".join(rel.parts))
     return names
 
@@ -213,7 +215,11 @@ def _referenced(fn, core, home="frontal") -> list:
         obj = None
         if isinstance(n, tuple):
             mod, attr = n
-            for cand in (f"frontal.{mod}" if mod else "frontal", mod):
+            # relative imports: from the study's own package first, then from frontal
+            own = (getattr(fn, "__module__", "") or "").rpartition(".")[0]
+            cands = [f"{own}.{mod}"] if own.startswith("frontal") and mod else []
+            cands += [f"frontal.{mod}", mod] if mod else [own or "frontal", "frontal"]
+            for cand in dict.fromkeys(cands):
                 if not cand.startswith("frontal"):
                     continue
                 try:
@@ -221,7 +227,8 @@ def _referenced(fn, core, home="frontal") -> list:
                 except ImportError:
                     continue
                 obj = getattr(m, attr, None)
-                break
+                if obj is not None:
+                    break
         else:
             obj = mod_globals.get(n)
         if obj is not None:
@@ -314,7 +321,7 @@ def _normalise(obj):
 
 def git_commit(repo: Path | None = None) -> str:
     """The current git commit (``"unknown"`` outside a repository)."""
-    repo = repo or Path(__file__).resolve().parent.parent
+    repo = repo or ROOT
     try:
         out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=repo, capture_output=True,
                              text=True, timeout=10)

@@ -46,7 +46,7 @@ def toy(tmp_path, monkeypatch):
 
 
 def test_core_hash_is_path_independent_and_content_sensitive(tmp_path):
-    pkg = Path(C.__file__).parent
+    pkg = C.PKG_DIR
     copy = tmp_path / "elsewhere" / "frontal"
     shutil.copytree(pkg, copy, ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
     assert C.core_hash(copy) == C.core_hash()
