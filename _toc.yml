@@ -17,3 +17,4 @@ chapters:
 - file: book/14_edges
 - file: book/15_disagreements
 - file: book/16_linear_theory
+- file: book/architecture

@@ -41,11 +41,12 @@ FLAT = {
     # model layer
     "_version": "model", "params": "model", "validation": "model", "gait": "model",
     "layout": "model", "status": "model", "engine": "model", "variational": "model",
-    "derive": "model", "derive_extended": "model", "derive_linear": "model", "models": "model",
+    "derive": "model", "derive_extended": "model", "models": "model",
     # analysis layer
     "orbits": "analysis", "continuation": "analysis", "margins": "analysis", "search": "analysis",
     "simulation": "analysis", "sweeps": "analysis", "maps": "analysis", "predict": "analysis",
     "design": "analysis", "reference": "analysis", "linear": "analysis", "_linear_eom": "analysis",
+    "derive_linear": "analysis",
     # book layer
     "studies": "book", "claims": "book", "cache": "book", "reproduce": "book", "plots": "book",
     "regression": "book", "tables": "book",
