@@ -69,6 +69,8 @@ def test_every_chapter_built(built_book):
 def test_figures_embedded(built_book):
     chs, html = built_book
     for nb in chs[1:]:  # the introduction has tables, not figures
+        if nb.suffix != ".ipynb":  # text appendix pages (architecture) have no figures
+            continue
         text = (html / nb.relative_to(ROOT).with_suffix(".html")).read_text()
         assert re.search(r"<img[^>]+src=", text), f"no figure in {nb.name}"
 
