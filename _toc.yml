@@ -20,3 +20,4 @@ chapters:
 - file: book/conventions
 - file: book/claims_list
 - file: book/api
+- file: book/architecture

@@ -146,7 +146,7 @@ def model_panels(df, x, xlabel, by="curve", models=("fixed_hip", "fixed_ankle"),
 
 
 def animate(traj, frames=40, interval=60, figsize=(10.0, 5.0), dpi=80, zoom=True):
-    """A matplotlib animation of a :class:`frontal.simulate.Trajectory` stick figure.
+    """A matplotlib animation of a :class:`frontal.simulation.Trajectory` stick figure.
 
     Drawn to true scale (nothing exaggerated). With ``zoom``, a second panel
     follows the torso with the lateral axis stretched, so the sway of a few

@@ -87,7 +87,7 @@ from ._eom_extended import (chol5, chol5_solve, ext_bias, ext_energy, ext_foot1_
                             ext_mass_matrix, ext_momentum, ext_points, ext_red_dynamics,
                             ext_red_foot2, ext_red_foot2_height, ext_red_momentum,
                             ext_torso_from_foot)
-from .base import Model
+from .base import Model, shooting
 
 SS, DS = 0, 1
 LEVEL, LOCKED = 0, 1
@@ -693,7 +693,7 @@ SEED_FACTORS = (1.4, 1.3, 1.5, 1.2, 1.6, 1.1, 1.7, 1.0, 1.8)
 
 
 def _ctx(params, omega, p):
-    from ..orbits import MapContext
+    MapContext = shooting("MapContext")
 
     q = np.array(p, dtype=float)
     q[P_T] = 2.0 * math.pi / omega
@@ -720,7 +720,7 @@ def locked_model():
 def _solve_at(params, omega, p, guess, settle_first=0):
     """Newton shooting at ``omega`` from ``guess`` (after ``settle_first`` map
     iterations); the state or ``None``."""
-    from ..orbits import newton, settle
+    newton, settle = shooting("newton"), shooting("settle")
 
     ctx = _ctx(params, omega, p)
     x0 = np.asarray(guess, dtype=float)
@@ -739,7 +739,7 @@ def _seed(params, p):
        per leg (nearly the massless-leg cycle) up to ``leg_mass_fraction``
        (steps halved on failure), at the same omegas.
     """
-    from ..orbits import periodic_orbit
+    periodic_orbit = shooting("periodic_orbit")
 
     base = params.natural_frequency + params.pendulum_frequency
     mapped = []
