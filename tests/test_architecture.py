@@ -49,7 +49,7 @@ FLAT = {
     "derive_linear": "analysis",
     # book layer
     "studies": "book", "claims": "book", "cache": "book", "reproduce": "book", "plots": "book",
-    "regression": "book", "tables": "book",
+    "regression": "book", "tables": "book", "rerun": "book",
     # the public API
     "__init__": "api", "__main__": "api", "cli": "api",
 }
