@@ -29,7 +29,7 @@ import math
 import numpy as np
 import pandas as pd
 
-from .cache import (QUICK_DIR, SCRATCH_DIR, _atomic_write_bytes, data_dir, file_lock,
+from .cache import (QUICK_DIR, ROOT, SCRATCH_DIR, _atomic_write_bytes, data_dir, file_lock,
                     is_committed, note, recompute_requested)
 
 CLAIMS = [
@@ -132,7 +132,7 @@ def chapter_titles(book_dir=None) -> dict:
     import json
     from pathlib import Path
 
-    book_dir = Path(book_dir) if book_dir else Path(__file__).resolve().parent.parent / "book"
+    book_dir = Path(book_dir) if book_dir else ROOT / "book"
     out = {}
     for nb in sorted(book_dir.glob("*.ipynb")):
         try:

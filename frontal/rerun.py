@@ -20,9 +20,8 @@ import math
 import os
 from pathlib import Path
 
-from .cache import data_dir
+from .cache import ROOT, data_dir
 
-ROOT = Path(__file__).resolve().parent.parent
 RUN_TIMES = ROOT / "book" / "run_times.json"
 """Measured wall times of whole chapter runs, written by ``python -m frontal reproduce``."""
 
