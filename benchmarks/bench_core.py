@@ -36,10 +36,10 @@ import tracemalloc
 import numpy as np
 
 from frontal import BENCHMARK, periodic_orbit
-from frontal import search as _search
-from frontal.orbits import MapContext
-from frontal.reference import ReferenceMap, reference_min_stride_frequency, reference_orbit
-from frontal.search import min_stride_frequency
+from frontal.analysis import search as _search
+from frontal.analysis.orbits import MapContext
+from frontal.analysis.reference import ReferenceMap, reference_min_stride_frequency, reference_orbit
+from frontal.analysis.search import min_stride_frequency
 
 OMEGA = 20.0
 RESOLUTION = 0.01
@@ -87,7 +87,7 @@ def fmt_t(t):
 
 
 def count_orbit_solves(fn):
-    """Run ``fn()`` counting calls of ``periodic_orbit`` made by :mod:`frontal.search`."""
+    """Run ``fn()`` counting calls of ``periodic_orbit`` made by :mod:`frontal.analysis.search`."""
     calls = []
     real = _search.periodic_orbit
 
@@ -228,7 +228,7 @@ def synthetic_row(i, rng):
 def section_memory(quick):
     import pandas as pd
 
-    from frontal.sweeps import _params_key, sweep
+    from frontal.analysis.sweeps import _params_key, sweep
 
     print("=== (d) memory of a sweep result table ===")
     n = 10_000
@@ -303,7 +303,7 @@ def main(argv=None):
 
     if not args.skip_extended:
         try:
-            from frontal.models import get_model
+            from frontal.dynamics.models import get_model
 
             get_model("extended")
             have_ext = True

@@ -13,9 +13,9 @@ import time
 
 import numpy as np
 
-import frontal.orbits as O
+import frontal.analysis.orbits as O
 from frontal import BENCHMARK
-from frontal.orbits import MapContext, periodic_orbit
+from frontal.analysis.orbits import MapContext, periodic_orbit
 
 CASES = [("fixed_hip", 18.0), ("fixed_ankle", 20.0), ("extended", 28.0)]
 

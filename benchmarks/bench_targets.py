@@ -18,7 +18,7 @@ Targets (one core, BENCHMARK parameters):
 
 Each measured value is printed with the limit, met/not, the ratio to the
 earlier figures (:data:`PREVIOUS`) and, where it applies,
-to the SciPy reference route (:mod:`frontal.reference`) in the same run.
+to the SciPy reference route (:mod:`frontal.analysis.reference`) in the same run.
 Times are the best process CPU time of several runs, pinned to one core;
 the load average is printed because the machine may be shared.
 """
@@ -40,10 +40,10 @@ os.environ.setdefault("MKL_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 from frontal import BENCHMARK, periodic_orbit  # noqa: E402
-from frontal import search as _search  # noqa: E402
-from frontal.orbits import MapContext  # noqa: E402
-from frontal.reference import ReferenceMap, reference_min_stride_frequency  # noqa: E402
-from frontal.search import min_stride_frequency  # noqa: E402
+from frontal.analysis import search as _search  # noqa: E402
+from frontal.analysis.orbits import MapContext  # noqa: E402
+from frontal.analysis.reference import ReferenceMap, reference_min_stride_frequency  # noqa: E402
+from frontal.analysis.search import min_stride_frequency  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 OMEGA = 20.0
@@ -89,7 +89,7 @@ def fmt_t(t):
 
 
 def count_solves(fn):
-    """``fn()`` and the number of orbit solves :mod:`frontal.search` made."""
+    """``fn()`` and the number of orbit solves :mod:`frontal.analysis.search` made."""
     calls = []
     real = _search.periodic_orbit
 

@@ -25,8 +25,8 @@ import sys
 import time
 
 from frontal import BENCHMARK
-from frontal import search as _search
-from frontal.search import min_stride_frequency
+from frontal.analysis import search as _search
+from frontal.analysis.search import min_stride_frequency
 
 
 def split(stats):

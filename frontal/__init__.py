@@ -4,19 +4,19 @@ Reproduces Karunanayaka & Rezazadeh, "Estimation of Minimum Stride Frequency
 for the Frontal Plane Stability of Bipedal Systems". Conventions:
 the book appendix "Modelling conventions" (``book/conventions.md``).
 """
-from . import predict
-from .params import BENCHMARK, GRAVITY, ModelParams
-from .models import MODEL_NAMES, get_model
-from .orbits import OrbitResult, periodic_orbit
-from .search import MinFrequencyResult, min_hip_width, min_stride_frequency
-from .simulation import Trajectory, simulate, simulate_orbit
-from .sweeps import map_points, sweep
+from .analysis import predict
+from .dynamics.params import BENCHMARK, GRAVITY, ModelParams
+from .dynamics.models import MODEL_NAMES, get_model
+from .analysis.orbits import OrbitResult, periodic_orbit
+from .analysis.search import MinFrequencyResult, min_hip_width, min_stride_frequency
+from .analysis.simulation import Trajectory, simulate, simulate_orbit
+from .analysis.sweeps import map_points, sweep
 from ._version import __version__
 
 
 def stability_map(params, model="fixed_hip", omegas=None, **kw):
-    """Stride frequency x one parameter map (see :func:`frontal.maps.stability_map`)."""
-    from .maps import stability_map as _map
+    """Stride frequency x one parameter map (see :func:`frontal.analysis.maps.stability_map`)."""
+    from .analysis.maps import stability_map as _map
 
     return _map(params, model, omegas, **kw)
 

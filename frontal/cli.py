@@ -9,7 +9,7 @@ import json
 import math
 import sys
 
-from .params import ModelParams
+from .dynamics.params import ModelParams
 
 
 class _Parser(argparse.ArgumentParser):
@@ -61,9 +61,9 @@ def _clean(d):
 
 
 def cmd_orbit(a):
-    from . import predict
-    from .models import canonical_name
-    from .orbits import periodic_orbit
+    from .analysis import predict
+    from .dynamics.models import canonical_name
+    from .analysis.orbits import periodic_orbit
 
     p = _params(a)
     model = canonical_name(a.model)
@@ -93,7 +93,7 @@ def cmd_orbit(a):
 
 
 def _min_summary(p, model, r):
-    from . import predict
+    from .analysis import predict
 
     pred = predict.min_stride_frequency(p)
     lines = [f"model                  {model}"]
@@ -117,14 +117,14 @@ def _min_summary(p, model, r):
 
 
 def cmd_min_frequency(a):
-    from .models import canonical_name
-    from .search import min_stride_frequency
+    from .dynamics.models import canonical_name
+    from .analysis.search import min_stride_frequency
 
     p = _params(a)
     model = canonical_name(a.model)
     r = min_stride_frequency(p, model, control=_control(a), resolution=a.resolution)
     if a.json:
-        from . import predict
+        from .analysis import predict
 
         d = _clean(r.to_dict())
         d["prediction"] = predict.min_stride_frequency(p)
@@ -135,9 +135,9 @@ def cmd_min_frequency(a):
 
 
 def cmd_design(a):
-    from .design import design_table
+    from .analysis.design import design_table
 
-    from .models import MODEL_NAMES, canonical_name
+    from .dynamics.models import MODEL_NAMES, canonical_name
 
     p = _params(a)
     models = MODEL_NAMES if a.models == "all" else [canonical_name(m) for m in a.models.split(",")]
@@ -171,7 +171,7 @@ def build_parser():
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv[:1] == ["reproduce"]:
-        from .reproduce import main as reproduce_main
+        from .book.reproduce import main as reproduce_main
 
         return int(reproduce_main(argv[1:]) or 0)
     ap = build_parser()

@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 @pytest.fixture(scope="module")
 def built_book(tmp_path_factory):
-    from frontal.reproduce import chapters, run_chapter
+    from frontal.book.reproduce import chapters, run_chapter
 
     tmp = tmp_path_factory.mktemp("book")
     data = tmp / "data"

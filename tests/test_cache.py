@@ -1,11 +1,11 @@
-"""frontal.cache: parameter matching, quick keys, atomic writes."""
+"""frontal.book.cache: parameter matching, quick keys, atomic writes."""
 import json
 import os
 
 import pandas as pd
 import pytest
 
-from frontal import cache as C
+from frontal.book import cache as C
 
 
 def _frame(v=1.0):

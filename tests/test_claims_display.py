@@ -6,16 +6,16 @@ from pathlib import Path
 
 import pandas as pd
 
-from frontal import claims, tables
+from frontal.book import claims, tables
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
 def test_claims_list_page_matches_the_claims():
-    """book/claims_list.md is generated from frontal.claims.CLAIMS and must not drift."""
+    """book/claims_list.md is generated from frontal.book.claims.CLAIMS and must not drift."""
     page = ROOT / "book" / "claims_list.md"
     assert page.read_text() == claims.claims_list_markdown(), (
-        "regenerate with: python -c \"from frontal import claims; "
+        "regenerate with: python -c \"from frontal.book import claims; "
         "open('book/claims_list.md', 'w').write(claims.claims_list_markdown())\"")
 
 
@@ -75,8 +75,8 @@ def test_rerun_box_lists_every_parameter_and_its_tables(tmp_path):
     links each cache's CSV; a parameter the chapter does not have is not offered."""
     import json
 
-    from frontal import rerun
-    from frontal.cache import CacheEntry
+    from frontal.book import rerun
+    from frontal.book.cache import CacheEntry
 
     entry = CacheEntry(pd.DataFrame({"a": [1]}), {"key": "mass_sweep", "format": "csv",
                                                   "runtime_s": 125.0, "date": "2026-01-02T03:04:05"},

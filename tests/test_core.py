@@ -7,13 +7,13 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from frontal import BENCHMARK, ModelParams, periodic_orbit
-from frontal import status as st
-from frontal.gait import neutral_length, neutral_profile
-from frontal.layout import pack
-from frontal.models import get_model, rigid
-from frontal.orbits import MapContext
-from frontal.search import min_stride_frequency
-from frontal.simulation import simulate
+from frontal.dynamics import status as st
+from frontal.dynamics.gait import neutral_length, neutral_profile
+from frontal.dynamics.layout import pack
+from frontal.dynamics.models import get_model, rigid
+from frontal.analysis.orbits import MapContext
+from frontal.analysis.search import min_stride_frequency
+from frontal.analysis.simulation import simulate
 
 ROOT = Path(__file__).resolve().parent.parent
 MODELS = ["fixed_hip", "fixed_ankle"]
@@ -21,13 +21,13 @@ MODELS = ["fixed_hip", "fixed_ankle"]
 
 # ---------------------------------------------------------------- derivation
 def test_generated_eom_is_current():
-    from frontal.derive import generate
+    from frontal.dynamics.derive import generate
 
-    assert (ROOT / "frontal/models/_eom.py").read_text() == generate()
+    assert (ROOT / "frontal/dynamics/models/_eom.py").read_text() == generate()
 
 
 def test_specialised_engine_is_current():
-    from frontal.engine import SPECIALISED, specialised_source
+    from frontal.dynamics.engine import SPECIALISED, specialised_source
 
     for mod, path in SPECIALISED.items():
         assert (ROOT / path).read_text() == specialised_source(mod)
@@ -261,7 +261,7 @@ def test_derived_quantities():
 # ---------------------------------------------------------------- exact Jacobians
 @pytest.mark.parametrize("model,omega", [("fixed_hip", 18.0), ("fixed_ankle", 20.0)])
 def test_variational_jacobian_agrees_with_finite_differences(model, omega):
-    import frontal.orbits as O
+    import frontal.analysis.orbits as O
 
     r = periodic_orbit(BENCHMARK, model, omega, jacobian="variational")
     ctx = MapContext.build(BENCHMARK, model, omega, rtol=1e-12, atol=1e-14)

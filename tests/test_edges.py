@@ -5,12 +5,12 @@ import numpy as np
 import pytest
 
 from frontal import BENCHMARK, periodic_orbit
-from frontal import status as st
-from frontal.continuation import EDGE_KINDS, ContinuationSettings, Edge, arclength
-from frontal.layout import P_T
-from frontal.models import get_model, rigid
-from frontal.orbits import MapContext, jacobian_fd, newton, settle
-from frontal.search import min_stride_frequency
+from frontal.dynamics import status as st
+from frontal.analysis.continuation import EDGE_KINDS, ContinuationSettings, Edge, arclength
+from frontal.dynamics.layout import P_T
+from frontal.dynamics.models import get_model, rigid
+from frontal.analysis.orbits import MapContext, jacobian_fd, newton, settle
+from frontal.analysis.search import min_stride_frequency
 
 WIDE = BENCHMARK.replace(hip_width=0.54)
 """Fixed-ankle set whose stable band ends in flight (a grazing edge)."""
@@ -118,7 +118,7 @@ def test_continuation_settings_are_validated(kw, name):
 # ---------------------------------------------------------------- margins
 def test_margins_agree_with_a_direct_simulation(ankle_edge):
     """Margins of the engine's cycle against the SciPy reference integration of it."""
-    from frontal.reference import reference_flow
+    from frontal.analysis.reference import reference_flow
 
     om = ankle_edge.omega + 0.3
     r = periodic_orbit(WIDE, "fixed_ankle", om, guess=ankle_edge.orbit.state)
@@ -196,7 +196,7 @@ def test_arclength_goes_around_a_known_fold():
 
 # ---------------------------------------------------------------- extended option
 def test_swing_pd_in_double_support_is_an_option():
-    from frontal.models import extended as E
+    from frontal.dynamics.models import extended as E
 
     g0 = E.default_gains(BENCHMARK, None)
     g1 = E.default_gains(BENCHMARK, {"swing_pd_double_support": True})
@@ -226,7 +226,7 @@ def test_summary_lists_every_special_point(hip_edge):
 def test_extended_branch_end_is_named_by_a_margin():
     """An extended-model band that ends without a multiplier crossing: the trailing leg's
     force dips to zero in double support (its liftoff would jump earlier)."""
-    from frontal.studies_extended import PARAM_SETS
+    from frontal.book.studies_extended import PARAM_SETS
 
     r = min_stride_frequency(PARAM_SETS["heavy_soft"], "extended")
     assert r.edge.kind == "grazing" and r.edge.event == "trailing_force_dip"

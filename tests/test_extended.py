@@ -1,4 +1,4 @@
-"""Physical checks of the extended model (frontal.models.extended).
+"""Physical checks of the extended model (frontal.dynamics.models.extended).
 
 Energy, Newton's law on the whole system, the plastic impact, the liftoff
 event, the constraint drift and the reduction towards the fixed-hip model.
@@ -13,11 +13,11 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from frontal.layout import P_T, pack
-from frontal.models import extended as E
-from frontal.models import get_model
-from frontal.orbits import MapContext, periodic_orbit
-from frontal.params import BENCHMARK, GRAVITY
+from frontal.dynamics.layout import P_T, pack
+from frontal.dynamics.models import extended as E
+from frontal.dynamics.models import get_model
+from frontal.analysis.orbits import MapContext, periodic_orbit
+from frontal.dynamics.params import BENCHMARK, GRAVITY
 
 MODEL = get_model("extended")
 OMEGA = 20.0

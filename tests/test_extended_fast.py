@@ -1,8 +1,8 @@
 """The extended model's fast route (reduced coordinates) against the general constrained solve.
 
-:func:`frontal.models.extended.solve` eliminates the stance foot's
+:func:`frontal.dynamics.models.extended.solve` eliminates the stance foot's
 constraint (5x5 reduced mass matrix, unrolled Cholesky) and adds the leading
-foot's by a 2x2 Schur complement; :func:`~frontal.models.extended.solve_reference`
+foot's by a 2x2 Schur complement; :func:`~frontal.dynamics.models.extended.solve_reference`
 solves the full [M -J^T; J 0] system of the 7 coordinates by LU. They are
 the same equations, so accelerations, ground forces, guards and resets must
 agree to round-off at any state, and a whole half stride to the integrator's
@@ -13,11 +13,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from frontal.engine import integrate
-from frontal.layout import P_T
-from frontal.models import extended as E
-from frontal.orbits import MapContext, periodic_orbit
-from frontal.params import BENCHMARK
+from frontal.dynamics.engine import integrate
+from frontal.dynamics.layout import P_T
+from frontal.dynamics.models import extended as E
+from frontal.analysis.orbits import MapContext, periodic_orbit
+from frontal.dynamics.params import BENCHMARK
 
 OMEGA = 20.0
 
@@ -67,7 +67,7 @@ def test_locked_variant_matches(packed):
     """The LOCKED variant (hip PDs on the joint angles) goes through the same fast route."""
     ctx = MapContext.build(BENCHMARK, "extended", OMEGA)
     p = ctx.p.copy()
-    from frontal.layout import P_VARIANT
+    from frontal.dynamics.layout import P_VARIANT
 
     p[P_VARIANT] = E.LOCKED
     for phase in (E.SS, E.DS):
@@ -108,10 +108,10 @@ def test_half_stride_matches_general_route():
 
 
 def test_generated_extended_eom_is_current():
-    """frontal/models/_eom_extended.py is what the sympy derivation writes (about 20 s of sympy)."""
+    """frontal/dynamics/models/_eom_extended.py is what the sympy derivation writes (about 20 s of sympy)."""
     from pathlib import Path
 
-    from frontal.derive_extended import generate
+    from frontal.dynamics.derive_extended import generate
 
-    path = Path(__file__).resolve().parent.parent / "frontal/models/_eom_extended.py"
+    path = Path(__file__).resolve().parent.parent / "frontal/dynamics/models/_eom_extended.py"
     assert path.read_text() == generate()

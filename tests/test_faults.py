@@ -19,8 +19,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from frontal import cache as C
-from frontal import claims
+from frontal.book import cache as C
+from frontal.book import claims
 
 ROOT = Path(__file__).resolve().parent.parent
 RNG = random.Random(20260101)
@@ -49,7 +49,7 @@ def _run(code: str, timeout=120, **env):
 # --------------------------------------------------------------------------- sweeps
 SWEEP = """
 import os, sys, time
-from frontal.sweeps import map_points
+from frontal.analysis.sweeps import map_points
 
 def slow_square(x):
     time.sleep(0.02)
@@ -138,7 +138,7 @@ def _alive(pid):
 RECOMPUTE = """
 import os, time
 import pandas as pd
-from frontal.cache import cached
+from frontal.book.cache import cached
 
 def compute():
     time.sleep(float(os.environ["SLEEP"]))
@@ -209,7 +209,7 @@ def test_damaged_cache_is_reported_and_recomputed(tmp_path, kind, capsys):
     err = capsys.readouterr().err
     assert not e.hit and calls == [1]
     pd.testing.assert_frame_equal(e.frame, _frame())
-    lines = [ln for ln in err.splitlines() if "frontal.cache" in ln]
+    lines = [ln for ln in err.splitlines() if "frontal.book.cache" in ln]
     if kind != "meta deleted":  # a table without a record is damaged too
         assert len(lines) == 1 and "damaged" in lines[0], err
     assert C.cached("k", {"n": 1}, _frame, directory=tmp_path).hit
@@ -217,7 +217,7 @@ def test_damaged_cache_is_reported_and_recomputed(tmp_path, kind, capsys):
 
 @pytest.mark.parametrize("payload", [b"\x80\x05garbage", b"", b"\x80\x04N."])
 def test_damaged_checkpoint_is_named(tmp_path, payload):
-    from frontal.sweeps import map_points
+    from frontal.analysis.sweeps import map_points
 
     ck = tmp_path / "points.ckpt"
     ck.write_bytes(payload)
@@ -228,7 +228,7 @@ def test_damaged_checkpoint_is_named(tmp_path, payload):
 # --------------------------------------------------------------------------- two writers
 LEDGER = """
 import os, time
-from frontal import claims
+from frontal.book import claims
 t0 = float(os.environ["T0"])
 while time.time() < t0:
     time.sleep(0.001)
@@ -257,7 +257,7 @@ def test_two_chapters_record_the_ledger_at_once(tmp_path, run):
 CACHE_WRITER = """
 import os, time
 import pandas as pd
-from frontal.cache import cached
+from frontal.book.cache import cached
 t0 = float(os.environ["T0"])
 while time.time() < t0:
     time.sleep(0.001)

@@ -1,13 +1,13 @@
-"""The linear lateral theory (frontal.linear): derivation, numerics, and agreement with the full model."""
+"""The linear lateral theory (frontal.analysis.linear): derivation, numerics, and agreement with the full model."""
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from frontal import BENCHMARK, periodic_orbit
-from frontal import linear as L
-from frontal.models import rigid
-from frontal.orbits import map_inputs
+from frontal.analysis import linear as L
+from frontal.dynamics.models import rigid
+from frontal.analysis.orbits import map_inputs
 
 ROOT = Path(__file__).resolve().parent.parent
 MODELS = ["fixed_hip", "fixed_ankle"]
@@ -32,9 +32,9 @@ def nonlinear_at_reference(params, model, omega):
 
 
 def test_generated_linear_eom_is_current():
-    from frontal.derive_linear import generate
+    from frontal.analysis.derive_linear import generate
 
-    assert (ROOT / "frontal/_linear_eom.py").read_text() == generate()
+    assert (ROOT / "frontal/analysis/_linear_eom.py").read_text() == generate()
 
 
 @pytest.mark.parametrize("model", MODELS)

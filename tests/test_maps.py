@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 from frontal import BENCHMARK
-from frontal.design import band_summary
-from frontal.maps import stability_map, with_value
-from frontal.orbits import periodic_orbit
-from frontal.search import min_stride_frequency
+from frontal.analysis.design import band_summary
+from frontal.analysis.maps import stability_map, with_value
+from frontal.analysis.orbits import periodic_orbit
+from frontal.analysis.search import min_stride_frequency
 
 
 def test_map_points_match_direct_solves_and_the_edge():
@@ -52,7 +52,7 @@ def test_band_summary_is_consistent():
 
 def test_top_level_api():
     import frontal
-    import frontal.sweeps as sweep_module
+    import frontal.analysis.sweeps as sweep_module
 
     import inspect
 
@@ -61,6 +61,6 @@ def test_top_level_api():
     for f in (frontal.simulate, frontal.sweep, frontal.map_points, frontal.simulate_orbit):
         assert inspect.isfunction(f), f
     tr = frontal.simulate(BENCHMARK, "fixed_ankle", 20.0, strides=1)
-    assert isinstance(tr, frontal.simulation.Trajectory)
+    assert isinstance(tr, frontal.analysis.simulation.Trajectory)
     df = frontal.sweep([BENCHMARK], "fixed_ankle", executor="serial", progress=False)
     assert df.omega_min.iloc[0] == pytest.approx(min_stride_frequency(BENCHMARK, "fixed_ankle").omega)

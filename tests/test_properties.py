@@ -17,13 +17,14 @@ import pytest
 from hypothesis import event, given
 from hypothesis import strategies as hs
 
-from frontal import BENCHMARK, ModelParams, validation
-from frontal.maps import stability_map
-from frontal.models import get_model
-from frontal.orbits import periodic_orbit
-from frontal.params import LIMITS
-from frontal.search import min_stride_frequency
-from frontal.sweeps import sweep
+from frontal import BENCHMARK, ModelParams
+from frontal.dynamics import validation
+from frontal.analysis.maps import stability_map
+from frontal.dynamics.models import get_model
+from frontal.analysis.orbits import periodic_orbit
+from frontal.dynamics.params import LIMITS
+from frontal.analysis.search import min_stride_frequency
+from frontal.analysis.sweeps import sweep
 
 BOUND_S = 60.0
 """No single call may take longer than this (a hang fails the test)."""
@@ -95,7 +96,7 @@ def check_params(p: ModelParams):
 
 
 def check_orbit(r, model, omega, rtol=1e-10, atol=1e-12):
-    from frontal import orbits
+    from frontal.analysis import orbits
 
     assert r.omega == pytest.approx(float(omega))
     if r.exists:

@@ -1,12 +1,12 @@
-"""The compiled engine against the independent solve_ivp route (frontal.reference)."""
+"""The compiled engine against the independent solve_ivp route (frontal.analysis.reference)."""
 import numpy as np
 import pytest
 
 from frontal import BENCHMARK, periodic_orbit
-from frontal import status as st
-from frontal.orbits import MapContext
-from frontal.reference import ReferenceMap, reference_min_stride_frequency, reference_orbit
-from frontal.search import min_stride_frequency
+from frontal.dynamics import status as st
+from frontal.analysis.orbits import MapContext
+from frontal.analysis.reference import ReferenceMap, reference_min_stride_frequency, reference_orbit
+from frontal.analysis.search import min_stride_frequency
 
 MODELS = ["fixed_hip", "fixed_ankle"]
 OMEGA = 20.0
@@ -87,7 +87,7 @@ def test_newton_and_nelder_mead_find_the_same_orbit(orbit):
     nm = periodic_orbit(BENCHMARK, orbit.model, OMEGA, guess=guess, method="nelder-mead")
     nw = reference_orbit(BENCHMARK, orbit.model, OMEGA, guess=guess, method="newton")
     assert nm.exists and nw.exists
-    # Newton stops at the map's noise level (about 2e-10 at rtol 1e-10, frontal.orbits.map_noise)
+    # Newton stops at the map's noise level (about 2e-10 at rtol 1e-10, frontal.analysis.orbits.map_noise)
     assert nw.residual < 5e-10
     np.testing.assert_allclose(nm.state, nw.state, rtol=0, atol=1e-7)
     np.testing.assert_allclose(nm.state, orbit.state, rtol=0, atol=1e-8)

@@ -1,8 +1,8 @@
-"""frontal.regression: OLS helper against known data."""
+"""frontal.book.regression: OLS helper against known data."""
 import numpy as np
 import pytest
 
-from frontal.regression import fit
+from frontal.book.regression import fit
 
 
 def test_exact_line_recovers_coefficients():

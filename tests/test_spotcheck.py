@@ -16,9 +16,9 @@ import pandas as pd
 import pytest
 
 from frontal import BENCHMARK, ModelParams
-from frontal.cache import DATA_DIR
-from frontal.orbits import periodic_orbit
-from frontal.search import min_stride_frequency
+from frontal.book.cache import DATA_DIR
+from frontal.analysis.orbits import periodic_orbit
+from frontal.analysis.search import min_stride_frequency
 
 MULTIPLIER_TOL = 1e-6
 """|max|mu|| of one orbit solved afresh (Newton residual 1e-10)."""
@@ -58,7 +58,7 @@ def _sweep_rows(key):
 
 
 def _map_rows(key):
-    from frontal.maps import with_value
+    from frontal.analysis.maps import with_value
 
     df, meta = _table(key)
     name = next(c for c in df.columns if c not in ("omega", "max_multiplier", "stable",
@@ -92,7 +92,7 @@ def _branches(key):
 
 
 def _thresholds(key):
-    from frontal.studies import threshold_widths
+    from frontal.book.studies import threshold_widths
 
     df, meta = _table(key)
     prm = meta["parameters"]
@@ -106,7 +106,7 @@ def _thresholds(key):
 
 
 def _conventions(key):
-    from frontal.studies import SWEEP_BASE
+    from frontal.book.studies import SWEEP_BASE
 
     df, _ = _table(key)
     rows = df[(df.variant == "baseline") & np.isfinite(df.omega_min)]
@@ -118,7 +118,7 @@ def _conventions(key):
 
 
 def _compare(key):
-    from frontal.studies_extended import ACTIVE_CONTROL
+    from frontal.book.studies_extended import ACTIVE_CONTROL
 
     df, meta = _table(key)
     active = bool(meta["parameters"]["active"])
@@ -133,7 +133,7 @@ def _compare(key):
 
 
 def _gains(key):
-    from frontal.studies_compare import _gain_point
+    from frontal.book.studies_compare import _gain_point
 
     df, _ = _table(key)
     rows = _picks(df[df.model.isin(["fixed_hip", "fixed_ankle"])])
@@ -144,7 +144,7 @@ def _gains(key):
 
 
 def _leg_mass_offset(key):
-    from frontal.studies_compare import _offset_point
+    from frontal.book.studies_compare import _offset_point
 
     df, _ = _table(key)
     row = df.iloc[0]  # extended model: one row
@@ -153,7 +153,7 @@ def _leg_mass_offset(key):
 
 
 def _design(key):
-    from frontal.design import band_summary
+    from frontal.analysis.design import band_summary
 
     df, _ = _table(key)
     row = df[df.model == "fixed_hip"].iloc[0]
@@ -166,7 +166,7 @@ def _design(key):
 
 def _linear_rows(key):
     """Linear and nonlinear multipliers of one row per model, recomputed (chapter 16)."""
-    from frontal.studies_linear import compare_at
+    from frontal.book.studies_linear import compare_at
 
     df, meta = _table(key)
     params = ModelParams(**meta["parameters"]["params"]) if "params" in meta["parameters"] \
@@ -184,7 +184,7 @@ def _linear_rows(key):
 
 def _linear_edges(key):
     """The linear omega_s,min of one model of the table, recomputed (chapter 16)."""
-    from frontal.linear import linear_min_stride_frequency
+    from frontal.analysis.linear import linear_min_stride_frequency
 
     df, _ = _table(key)
     rows = df[np.isfinite(df.omega_lin)]
@@ -200,7 +200,7 @@ def _linear_edges(key):
 
 
 def _why_gains(key):
-    from frontal.studies_why import _far_gain_point
+    from frontal.book.studies_why import _far_gain_point
 
     df, meta = _table(key)
     params = ModelParams(**meta["parameters"]["params"])

@@ -11,14 +11,14 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from frontal import cache as C
-from frontal import reproduce
+from frontal.book import cache as C
+from frontal.book import reproduce
 
 ROOT = Path(__file__).resolve().parent.parent
 
 STUDY = '''
 import pandas as pd
-from frontal.cache import cached
+from frontal.book.cache import cached
 
 
 def helper(n):
@@ -51,8 +51,8 @@ def test_core_hash_is_path_independent_and_content_sensitive(tmp_path):
     shutil.copytree(pkg, copy, ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
     assert C.core_hash(copy) == C.core_hash()
     names = [p.relative_to(pkg).as_posix() for p in C.core_files()]
-    assert "orbits.py" in names and "models/fixed_hip.py" in names and "cache.py" not in names
-    (copy / "models" / "fixed_hip.py").write_text((pkg / "models" / "fixed_hip.py").read_text()
+    assert "analysis/orbits.py" in names and "dynamics/models/fixed_hip.py" in names and "book/cache.py" not in names
+    (copy / "dynamics" / "models" / "fixed_hip.py").write_text((pkg / "dynamics" / "models" / "fixed_hip.py").read_text()
                                                  + "\n# changed\n")
     assert C.core_hash(copy) != C.core_hash()
 
@@ -147,7 +147,7 @@ def test_committed_caches_are_current():
 
 def test_fingerprints_are_the_same_in_every_process():
     """What --check computes must equal what a recompute in another process recorded."""
-    code = ("import json; from frontal import reproduce; recs, _ = reproduce.cache_report(); "
+    code = ("import json; from frontal.book import reproduce; recs, _ = reproduce.cache_report(); "
             "print(json.dumps({r['key']: r['fingerprint'] for r in recs}, sort_keys=True))")
     outs = []
     for seed in ("1", "2"):

@@ -1,4 +1,4 @@
-"""frontal.sweeps: serial vs dask cluster, resumable checkpoints, recorded failures."""
+"""frontal.analysis.sweeps: serial vs dask cluster, resumable checkpoints, recorded failures."""
 import math
 import os
 import pickle
@@ -7,10 +7,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-import frontal.search as search
-import frontal.sweeps as sw
+import frontal.analysis.search as search
+import frontal.analysis.sweeps as sw
 from frontal import BENCHMARK
-from frontal.sweeps import load_checkpoint, map_points, sweep
+from frontal.analysis.sweeps import load_checkpoint, map_points, sweep
 
 FAST = dict(resolution=0.2)
 POINTS = [BENCHMARK.replace(stiffness=k) for k in (10_000.0, 12_000.0, 14_000.0)]

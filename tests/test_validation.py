@@ -7,12 +7,13 @@ import warnings
 import pandas as pd
 import pytest
 
-from frontal import BENCHMARK, ModelParams, validation
-from frontal.maps import stability_map
-from frontal.models import get_model
-from frontal.orbits import periodic_orbit
-from frontal.search import min_stride_frequency
-from frontal.sweeps import load_checkpoint, sweep
+from frontal import BENCHMARK, ModelParams
+from frontal.dynamics import validation
+from frontal.analysis.maps import stability_map
+from frontal.dynamics.models import get_model
+from frontal.analysis.orbits import periodic_orbit
+from frontal.analysis.search import min_stride_frequency
+from frontal.analysis.sweeps import load_checkpoint, sweep
 
 BASE = dict(mass=80.0, stiffness=1e4, leg_length=0.9, hip_width=0.45)
 
@@ -32,7 +33,7 @@ def test_chapter_flags_refuse_other_values(bad):
 
 
 def test_cache_takes_only_booleans(tmp_path):
-    from frontal.cache import cached
+    from frontal.book.cache import cached
 
     with pytest.raises(ValueError, match="recompute must be True or False"):
         cached("k", {}, lambda: pd.DataFrame({"a": [1]}), recompute="false", directory=tmp_path)
@@ -155,7 +156,7 @@ def test_cli_bad_values_exit_2_one_line(extra, word):
 
 
 def test_reproduce_chapter_matching():
-    from frontal.reproduce import _select, chapters
+    from frontal.book.reproduce import _select, chapters
 
     chs = chapters()
     assert [c.stem for c in _select(chs, ["3"])] == ["03_mass_inertia"]
@@ -170,13 +171,13 @@ def test_reproduce_chapter_matching():
 @pytest.fixture
 def fake_repo(tmp_path, monkeypatch):
     """The committed data/ and the untracked quick/scratch directories, in a temp dir."""
-    from frontal import cache as C
+    from frontal.book import cache as C
 
     dirs = {n: tmp_path / n for n in ("data", "quick", "scratch")}
     monkeypatch.setattr(C, "DATA_DIR", dirs["data"])
     monkeypatch.setattr(C, "QUICK_DIR", dirs["quick"])
     monkeypatch.setattr(C, "SCRATCH_DIR", dirs["scratch"])
-    import frontal.claims as claims
+    import frontal.book.claims as claims
 
     monkeypatch.setattr(claims, "QUICK_DIR", dirs["quick"])
     monkeypatch.setattr(claims, "SCRATCH_DIR", dirs["scratch"])
@@ -190,8 +191,8 @@ def _files(d):
 
 
 def test_quick_and_normal_runs_never_write_committed_data(fake_repo, capsys):
-    from frontal import cache as C
-    from frontal import claims
+    from frontal.book import cache as C
+    from frontal.book import claims
 
     frame = lambda: pd.DataFrame({"a": [1.0]})  # noqa: E731
     C.cached("s", {"n": 1}, frame, quick=True)
@@ -208,17 +209,25 @@ def test_quick_and_normal_runs_never_write_committed_data(fake_repo, capsys):
     assert _files(fake_repo["data"]) == []
     assert _files(fake_repo["scratch"]) == ["claims.csv", "s.csv", "s.json"]
     assert C.cached("s", {"n": 1}, frame).hit  # reused from scratch
+    # the why sentences follow the ledger's policy (a quick run once wrote them into data/)
+    why = {"id": "C1", "verdict": "partly", "why": "because", "section": "s"}
+    claims.record_why([why], quick=True)
+    claims.record_why([why])
+    assert _files(fake_repo["data"]) == []
+    assert "claims_why.quick.csv" in _files(fake_repo["quick"])
+    assert "claims_why.csv" in _files(fake_repo["scratch"])
     # an explicit full recompute writes data/, and the ledger follows it
     C.cached("s", {"n": 1}, frame, recompute=True)
     claims.record([row], chapter="03")
-    assert _files(fake_repo["data"]) == ["claims.csv", "s.csv", "s.json"]
+    claims.record_why([why])
+    assert _files(fake_repo["data"]) == ["claims.csv", "claims_why.csv", "s.csv", "s.json"]
 
 
 def test_relative_frontal_data_is_pinned(monkeypatch, tmp_path):
     import os
 
-    from frontal import cache as C
-    from frontal import reproduce
+    from frontal.book import cache as C
+    from frontal.book import reproduce
 
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv("FRONTAL_DATA", "rel/data")
@@ -229,7 +238,7 @@ def test_relative_frontal_data_is_pinned(monkeypatch, tmp_path):
 
 
 def test_run_chapter_refuses_stray_parameters():
-    from frontal.reproduce import ROOT, run_chapter
+    from frontal.book.reproduce import ROOT, run_chapter
 
     with pytest.raises(ValueError, match="no parameter"):
         run_chapter(ROOT / "book" / "04_stiffness.ipynb", ROOT / "_build" / "x",

@@ -2,9 +2,9 @@
 import numpy as np
 import pytest
 
-import frontal.orbits as O
+import frontal.analysis.orbits as O
 from frontal import BENCHMARK
-from frontal.orbits import MapContext, periodic_orbit
+from frontal.analysis.orbits import MapContext, periodic_orbit
 
 
 @pytest.fixture(scope="module")

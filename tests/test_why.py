@@ -1,4 +1,4 @@
-"""Mechanisms behind the ledger's disagreements (frontal.studies_why) and the why column."""
+"""Mechanisms behind the ledger's disagreements (frontal.book.studies_why) and the why column."""
 from __future__ import annotations
 
 import math
@@ -7,8 +7,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from frontal import BENCHMARK, GRAVITY, claims
-from frontal import studies_why as W
+from frontal import BENCHMARK, GRAVITY
+from frontal.book import claims
+from frontal.book import studies_why as W
 
 
 # ---------------------------------------------------------------- torque balance

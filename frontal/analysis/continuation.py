@@ -1,0 +1,329 @@
+"""Continuation vocabulary: settings, named edges, bands, pseudo-arclength.
+
+A followed branch of cycles is a table of accepted steps plus a list of
+special points. Every special point is an :class:`Edge` named by what
+happens there (the modelling conventions' vocabulary, cf. AUTO's point types):
+
+============== ===============================================================
+``flip``       a real multiplier leaves the unit circle through -1
+``fold``       a real multiplier through +1: the branch turns back
+``torus``      a complex pair leaves the unit circle
+``grazing``    the branch ends because an event margin reaches zero (e.g. the
+               stance-leg force at touchdown falls to 0: below, flight)
+``fall``       the branch ends because the tilt margin reaches zero
+``scan_limit`` the end of the scanned frequency range
+``solver_failure`` every route was tried and none found the orbit (carries
+               the residual history); not a property of the model
+============== ===============================================================
+
+The kind of a stability edge is decided from what changed across its bracket
+(the dominant multiplier on the unstable side), never from one side alone.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+EDGE_KINDS = ("flip", "fold", "torus", "grazing", "fall", "scan_limit", "solver_failure")
+LONG_NAMES = {
+    "flip": "a multiplier through -1 (flip, period doubling)",
+    "fold": "a real multiplier through +1 (fold)",
+    "torus": "a complex pair leaves the unit circle (torus)",
+    "grazing": "an event margin reaches zero (grazing)",
+    "fall": "the tilt reaches the fall limit",
+    "scan_limit": "end of the scanned range",
+    "solver_failure": "no route found the orbit (solver failure)",
+}
+MULTIPLIER_KINDS = ("flip", "fold", "torus")
+BRANCH_END_KINDS = ("grazing", "fall", "fold", "scan_limit", "solver_failure")
+
+
+@dataclass(frozen=True)
+class ContinuationSettings:
+    """Validated settings of a continuation in stride frequency.
+
+    Attributes
+    ----------
+    omega_max, omega_min : float
+        Scanned range (rad/s); the continuation runs downwards from ``omega_max``.
+    step : float
+        Largest step (rad/s).
+    step_min : float
+        Step floor (rad/s): a branch end is located to this width; far below
+        ``resolution`` by default (``resolution / 8``).
+    resolution : float
+        Width to which stability edges are bisected (rad/s).
+    rule : {"lowest", "first"}
+        omega_s,min is the lower edge of the lowest stable band (default) or of
+        the first band met on the way down (the earlier baseline).
+    max_points : int
+        Cap on orbit solves, so no search can run away.
+    fold_window : float
+        |mu - 1| below which a failing step is retried by pseudo-arclength.
+    """
+
+    omega_max: float
+    omega_min: float
+    step: float
+    step_min: float
+    resolution: float = 0.01
+    rule: str = "lowest"
+    max_points: int = 3000
+    fold_window: float = 0.2
+
+    def __post_init__(self):
+        for name in ("omega_max", "omega_min", "step", "step_min", "resolution", "fold_window"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
+        if not self.omega_min < self.omega_max:
+            raise ValueError(f"need 0 < omega_min < omega_max, got {self.omega_min!r}, "
+                             f"{self.omega_max!r}")
+        if self.step_min > self.step:
+            raise ValueError(f"step_min must be <= step, got {self.step_min!r} > {self.step!r}")
+        if self.step_min > self.resolution:
+            raise ValueError(f"step_min must be <= resolution ({self.resolution!r}), "
+                             f"got {self.step_min!r}")
+        if self.rule not in ("lowest", "first"):
+            raise ValueError(f"rule must be 'lowest' or 'first', got {self.rule!r}")
+        if not (isinstance(self.max_points, int) and self.max_points >= 10):
+            raise ValueError(f"max_points must be an integer >= 10, got {self.max_points!r}")
+
+
+@dataclass
+class Edge:
+    """A special point of a branch: where a stable band starts or ends, and why.
+
+    Attributes
+    ----------
+    kind : str
+        One of :data:`EDGE_KINDS`.
+    omega : float
+        Best estimate of where it happens (rad/s): the crossing of max|mu| = 1
+        interpolated in the bracket, the zero of the vanishing margin, or the
+        turning point of a fold.
+    bracket : (float, float)
+        (lower, upper) frequencies of the two solves around it (rad/s).
+    event : str or None
+        For ``grazing``/``fall``: the name of the margin that vanishes
+        (:mod:`frontal.analysis.margins`), e.g. ``"stance_force_touchdown"``.
+    evidence : dict
+        Both sides of the bracket: dominant multipliers (``mu_above``,
+        ``mu_below``) or the margin's values (``margin_above``, ...).
+    precision : float
+        Width of the bracket (rad/s).
+    history : list
+        For ``solver_failure``: the residual histories of every route tried.
+    """
+
+    kind: str
+    omega: float
+    bracket: tuple = (math.nan, math.nan)
+    event: str | None = None
+    evidence: dict = field(default_factory=dict)
+    precision: float = math.nan
+    history: list = field(default_factory=list)
+
+    def __post_init__(self):
+        if self.kind not in EDGE_KINDS:
+            raise ValueError(f"edge kind must be one of {EDGE_KINDS}, got {self.kind!r}")
+
+    @property
+    def value(self) -> float:
+        """The evidence in one number: the critical multiplier's modulus on the unstable
+        side, or the vanishing margin's value at the last orbit before the edge."""
+        for k in ("mu_unstable", "margin_last"):
+            if k in self.evidence:
+                v = self.evidence[k]
+                return float(abs(v)) if k.startswith("mu") else float(v)
+        return math.nan
+
+    @property
+    def label(self) -> str:
+        if self.kind in ("grazing", "fall") and self.event:
+            from .margins import BY_NAME
+
+            spec = BY_NAME.get(self.event)
+            what = spec.label if spec else self.event
+            return f"{self.kind}: {what} reaches 0"
+        return LONG_NAMES[self.kind]
+
+    def to_dict(self, prefix="edge_") -> dict:
+        return {f"{prefix}kind": self.kind, f"{prefix}event": self.event or "",
+                f"{prefix}omega": self.omega, f"{prefix}value": self.value,
+                f"{prefix}precision": self.precision}
+
+    def __repr__(self):
+        ev = f", event={self.event}" if self.event else ""
+        return (f"Edge({self.kind}, omega={self.omega:.4f} rad/s{ev}, "
+                f"bracket=[{self.bracket[0]:.4f}, {self.bracket[1]:.4f}], value={self.value:.4g})")
+
+
+@dataclass
+class Band:
+    """A stable interval of the branch: [lower.omega, upper.omega] with both edges.
+
+    ``low_orbit``/``high_orbit`` are the lowest and highest stable orbits found in it.
+    """
+
+    lower: Edge
+    upper: Edge
+    low_orbit: object = field(repr=False, default=None)
+    high_orbit: object = field(repr=False, default=None)
+
+    @property
+    def omega_low(self) -> float:
+        """Lowest stable frequency found in the band (rad/s)."""
+        return self.low_orbit.omega
+
+    @property
+    def omega_high(self) -> float:
+        return self.high_orbit.omega
+
+    def __repr__(self):
+        return (f"Band([{self.omega_low:.3f}, {self.omega_high:.3f}] rad/s, "
+                f"lower={self.lower.kind}, upper={self.upper.kind})")
+
+
+# ---------------------------------------------------------------- arclength
+@dataclass
+class ArclengthResult:
+    """Points (columns: state..., parameter) and any folds (turning points in the parameter)."""
+
+    points: np.ndarray
+    folds: list
+    status: str
+
+
+def _fd_jac(F, z, h=1e-7):
+    f0, s = F(z)
+    if s:
+        return None
+    J = np.empty((f0.size, z.size))
+    for i in range(z.size):
+        e = np.zeros(z.size)
+        e[i] = h * max(1.0, abs(z[i]))
+        fp, s1 = F(z + e)
+        fm, s2 = F(z - e)
+        if s1 or s2:
+            return None
+        J[:, i] = (fp - fm) / (2 * e[i])
+    return J
+
+
+def arclength(F, z0, z1, ds=None, max_steps=60, tol=1e-10, jac=None, ds_min=None,
+              stop_after_fold=3, max_newton=12):
+    """Pseudo-arclength continuation of F(z) = 0, z = (x, lambda), from two branch points.
+
+    Parameters
+    ----------
+    F : callable
+        ``F(z) -> (residual (n,), status)``; ``status != 0`` marks a point
+        where F is not defined (an event).
+    z0, z1 : array_like (n + 1,)
+        Two nearby solutions; the continuation goes from ``z0`` past ``z1``.
+    ds : float, optional
+        Arclength step (default |z1 - z0|), halved on failure down to ``ds_min``.
+    jac : callable, optional
+        ``jac(z) -> (n, n+1)`` Jacobian of F; default central differences.
+    stop_after_fold : int
+        Steps to take beyond the first fold (to show the branch turned).
+
+    Returns
+    -------
+    ArclengthResult
+        ``folds`` holds dicts with ``lam`` (the parameter at the turning point,
+        from a quadratic through the three points around it), ``z`` and
+        ``bracket`` (the parameters of the two points with opposite tangents).
+    """
+    jac = jac or (lambda z: _fd_jac(F, z))
+    z0 = np.asarray(z0, float)
+    z = np.asarray(z1, float)
+    t = z - z0
+    ds = float(np.linalg.norm(t)) if ds is None else float(ds)
+    if not ds > 0:
+        raise ValueError("z0 and z1 must differ")
+    t /= np.linalg.norm(t)
+    ds0 = ds
+    ds_min = ds * 1e-4 if ds_min is None else ds_min
+    pts = [z0.copy(), z.copy()]
+    folds = []
+    after = None
+    status = "max_steps"
+
+    def correct(zs, tt, dss):
+        """Newton on [F(z); t.(z - z_pred)] = 0 from z_pred = zs + dss tt."""
+        zp = zs + dss * tt
+        zn = zp.copy()
+        for _it in range(max_newton):
+            f, s_ = F(zn)
+            if s_:
+                return None
+            g = np.append(f, tt @ (zn - zp))
+            if np.max(np.abs(g)) < tol:
+                return zn
+            Jz = jac(zn)
+            if Jz is None:
+                return None
+            try:
+                zn = zn - np.linalg.solve(np.vstack([Jz, tt]), g)
+            except np.linalg.LinAlgError:
+                return None
+        return None
+
+    def tangent(zn, tt):
+        Jz = jac(zn)
+        if Jz is None:
+            return None
+        rhs = np.zeros(zn.size)
+        rhs[-1] = 1.0
+        try:
+            tn = np.linalg.solve(np.vstack([Jz, tt]), rhs)
+        except np.linalg.LinAlgError:
+            return None
+        return tn / np.linalg.norm(tn)
+
+    for _ in range(max_steps):
+        zn = correct(z, t, ds)
+        if zn is None:
+            ds *= 0.5
+            if ds < ds_min:
+                status = "step_floor"
+                break
+            continue
+        tn = tangent(zn, t)
+        if tn is None:
+            status = "event"
+            break
+        if tn[-1] * t[-1] < 0 and after is None:
+            # turning point between z and zn: the zero of the tangent's parameter
+            # component, by bisection in the arclength step
+            a_, b_ = 0.0, ds
+            zf, ta = zn, t[-1]
+            for _k in range(40):
+                m_ = 0.5 * (a_ + b_)
+                zm = correct(z, t, m_)
+                tm = tangent(zm, t) if zm is not None else None
+                if tm is None:
+                    break
+                zf = zm
+                if tm[-1] * ta > 0:
+                    a_ = m_
+                else:
+                    b_ = m_
+                if b_ - a_ < 1e-10 * max(1.0, ds):
+                    break
+            folds.append({"lam": float(zf[-1]), "z": zf.copy(),
+                          "bracket": (float(z[-1]), float(zn[-1]))})
+            after = 0
+        pts.append(zn.copy())
+        z, t = zn, tn
+        if after is not None:
+            after += 1
+            if after >= stop_after_fold:
+                status = "fold"
+                break
+        ds = min(ds * 1.5, 4 * ds0)
+    return ArclengthResult(np.array(pts), folds, status if not folds else "fold")

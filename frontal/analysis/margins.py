@@ -1,0 +1,238 @@
+"""Event margins: how far each "not a walking cycle" condition is from switching.
+
+Along a cycle every event condition of the hybrid model has a distance to
+its boundary: the stance leg's force before touchdown (flight when it falls
+to 0), the leading leg's force after touchdown, the trailing leg's force at a
+dip in double support (a dip to 0 is an earlier liftoff), the time spent in
+double support, the time left between liftoff and the Poincare section, the swing
+foot's height at the section, how the new swing foot lifts after liftoff (it
+leaves the ground like (t - t_liftoff)^3; a dip back is a touchdown before the
+section) and the tilt against the fall limit. A branch of
+cycles that ends without a multiplier leaving the unit circle ends because
+one of these margins reaches zero (a *grazing* edge); continuation watches
+them to find where and why (:mod:`frontal.analysis.continuation`).
+
+Margins are computed from one recorded half stride (the engine's step record,
+which holds both sides of every event), with the model's own guard functions,
+so they measure exactly the conditions the engine switches on. In the extended
+model the leg forces are the feet's normal forces (the constraint multipliers).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..dynamics import status as st
+
+
+@dataclass(frozen=True)
+class MarginSpec:
+    """What a margin measures: its name, unit, the status it guards against and a label."""
+
+    name: str
+    unit: str
+    status: int
+    label: str
+
+
+SPECS = (
+    MarginSpec("stance_force_touchdown", "N", st.FLIGHT,
+               "stance-leg force just before touchdown"),
+    MarginSpec("stance_force_min", "N", st.FLIGHT,
+               "smallest stance-leg force in single support"),
+    MarginSpec("leading_force_touchdown", "N", st.NEGATIVE_TOUCHDOWN_FORCE,
+               "leading-leg force just after touchdown"),
+    MarginSpec("leading_force_min", "N", st.LEADING_LIFTOFF,
+               "smallest leading-leg force in double support"),
+    MarginSpec("trailing_force_dip", "N", st.EARLY_TOUCHDOWN,
+               "trailing-leg force at its dip in double support, before the final descent "
+               "to liftoff"),
+    MarginSpec("double_support_time", "s", st.LEADING_LIFTOFF,
+               "double-support time"),
+    MarginSpec("liftoff_before_section", "s", st.NO_LIFTOFF,
+               "time from liftoff to the Poincare section"),
+    MarginSpec("swing_clearance", "m", st.SWING_FOOT_BELOW_GROUND,
+               "swing-foot height at the Poincare section (mid-swing)"),
+    MarginSpec("swing_dip", "m", st.NEGATIVE_TOUCHDOWN_FORCE,
+               "swing-foot height at a dip during swing, before its final descent"),
+    MarginSpec("swing_lift", "m/s^3", st.EARLY_TOUCHDOWN,
+               "lift of the new swing foot after liftoff, c in height = c (t - t_liftoff)^3"),
+    MarginSpec("tilt_margin", "rad", st.FALL,
+               "fall limit minus the largest tilt"),
+)
+BY_NAME = {s.name: s for s in SPECS}
+NAMES = tuple(s.name for s in SPECS)
+
+STATUS_MARGINS = {
+    st.FLIGHT: ("stance_force_touchdown", "stance_force_min"),
+    st.NEGATIVE_TOUCHDOWN_FORCE: ("leading_force_touchdown", "swing_lift", "swing_dip"),
+    st.LEADING_LIFTOFF: ("leading_force_min", "trailing_force_dip", "double_support_time"),
+    st.NO_LIFTOFF: ("liftoff_before_section",),
+    st.SWING_FOOT_BELOW_GROUND: ("swing_clearance",),
+    st.EARLY_TOUCHDOWN: ("trailing_force_dip", "swing_lift", "swing_clearance"),
+    st.NO_TOUCHDOWN: ("swing_clearance",),
+    st.FALL: ("tilt_margin",),
+}
+"""Which margins a failure status points at (the first is the usual one)."""
+
+ONLY_WHEN_POINTED = ("swing_lift",)
+"""Margins used to name a branch end only when the failing solves hit the event they
+guard: the swing foot's lift after liftoff is measured over a short flow and can be
+slightly negative at an existing cycle (a dip within the touchdown tolerance)."""
+
+
+@dataclass(frozen=True)
+class Margin:
+    """One event margin of a cycle: ``value`` (in ``unit``) > 0 means the event has not happened."""
+
+    name: str
+    value: float
+    unit: str
+    status: int
+    label: str
+
+    @property
+    def event(self) -> str:
+        """Short name of the failure this margin guards against (e.g. ``flight``)."""
+        return st.SHORT.get(self.status, str(self.status))
+
+    def __repr__(self):
+        return f"Margin({self.name}={self.value:.6g} {self.unit})"
+
+
+class Margins(dict):
+    """Named :class:`Margin` objects of one cycle (a dict ``name -> Margin``)."""
+
+    def values_dict(self) -> dict:
+        return {k: m.value for k, m in self.items()}
+
+    def flat(self, prefix="margin_") -> dict:
+        """``{prefix + name: value}`` for tables."""
+        return {prefix + k: m.value for k, m in self.items()}
+
+    def smallest(self, scales=None) -> Margin | None:
+        """The margin closest to its boundary, relative to ``scales`` (name -> scale) if given."""
+        if not self:
+            return None
+        sc = scales or {}
+        return min(self.values(), key=lambda m: m.value / sc.get(m.name, 1.0))
+
+    def __repr__(self):
+        return "Margins(" + ", ".join(f"{k}={m.value:.4g} {m.unit}" for k, m in self.items()) + ")"
+
+
+def build(values: dict) -> Margins:
+    out = Margins()
+    for name in NAMES:
+        if name in values:
+            s = BY_NAME[name]
+            out[name] = Margin(name, float(values[name]), s.unit, s.status, s.label)
+    return out
+
+
+def scales(params) -> dict:
+    """Natural scales of the margins (m g for forces, T/2-ish for times, l0, 60 deg)."""
+    from ..dynamics.params import GRAVITY
+
+    f = params.mass * GRAVITY
+    return {"stance_force_touchdown": f, "stance_force_min": f, "leading_force_touchdown": f,
+            "trailing_force_dip": f,
+            "leading_force_min": f, "double_support_time": 0.05, "liftoff_before_section": 0.05,
+            "swing_clearance": 0.1 * params.leg_length, "swing_dip": 0.1 * params.leg_length,
+            "swing_lift": 100.0,
+            "tilt_margin": 1.0}
+
+
+def _interior_dip(v) -> float:
+    """Smallest interior local minimum of ``v`` (nan if none): a guard that dips towards
+    zero and recovers before it finally crosses."""
+    mins = [v[k] for k in range(1, len(v) - 1) if v[k - 1] > v[k] <= v[k + 1]]
+    return float(min(mins)) if mins else float("nan")
+
+
+LIFT_FRACTION = 1e-3
+"""Flow length (fraction of the time from liftoff to the section) over which the
+new swing foot's lift coefficient c in height = c (t - t_liftoff)^3 is measured."""
+
+RECORD_STEPS = 4000
+"""Step budget of the recorded half stride (a half stride takes about a hundred
+steps at rtol 1e-10; the record's buffers are sized by this budget)."""
+
+
+def compute(ctx, x) -> Margins:
+    """Event margins along the half stride from section state ``x``.
+
+    ``ctx`` is a :class:`frontal.analysis.orbits.MapContext`. Returns an empty
+    :class:`Margins` when the half stride is not a walking step.
+    """
+    m = ctx.model
+    x = np.asarray(x, dtype=float)
+    out = ctx.flow(x, record=True, max_steps=RECORD_STEPS)
+    if out[4] == st.MAX_STEPS:
+        out = ctx.flow(x, record=True)
+    y_end, status, n_td, n_sw = out[0], out[4], out[5], out[6]
+    rec_t, rec_y, rec_ph, rec_psi, n_rec = out[8], out[9], out[10], out[11], out[12]
+    if status != 0 or n_td != 1 or n_sw != 1 or out[2] != 0:
+        return Margins()
+    t = rec_t[:n_rec]
+    ph = rec_ph[:n_rec]
+    psi = rec_psi[:n_rec]
+    ys = rec_y[:n_rec]
+    p = ctx.p
+    g = np.zeros(4)
+
+    def guard(i):
+        m.guards(int(ph[i]), float(t[i]), ys[i], float(psi[i]), p, g)
+        return g.copy()
+
+    # the record holds both sides of each event: find the phase switches
+    i_td = next(i for i in range(1, n_rec) if ph[i - 1] == 0 and ph[i] == 1)
+    i_lo = next(i for i in range(i_td + 1, n_rec) if ph[i - 1] == 1 and ph[i] == 0)
+    ss = [i for i in range(n_rec) if ph[i] == 0]
+    ds = [i for i in range(i_td, i_lo)]
+    gs_ss = [guard(i) for i in ss]
+    gs_ds = [guard(i) for i in ds]
+    g_pre = guard(i_td - 1)
+    g_post = guard(i_td)
+    # stance force: from the section to touchdown (the new stance leg after the
+    # switch starts at the liftoff instant with the trailing leg's force)
+    f_ss = [gv[1] for i, gv in zip(ss, gs_ss) if i < i_td or i > i_lo]
+    tilt = [gv[2] for gv in gs_ss] + [gv[2] for gv in gs_ds]
+    g0 = np.zeros(4)
+    m.guards(0, 0.0, x, ctx.psi0, p, g0)
+    # the new swing foot right after liftoff: it leaves the ground like
+    # c (t - t_lo)^3; c from a short flow of 1e-3 of the remaining half stride
+    t_lo, span = float(t[i_lo]), float(0.5 * ctx.period - t[i_lo])
+    lift = []
+    integ = m.integrate
+    if integ is not None and span > 0:
+        dt = LIFT_FRACTION * span
+        g_lo = guard(i_lo)[0]
+        o = integ(ys[i_lo].copy(), 0, float(psi[i_lo]), p, t_lo, t_lo + dt, ctx.rtol,
+                  ctx.atol, 1, False, RECORD_STEPS)
+        if o[4] == 0 and o[2] == 0:
+            m.guards(0, t_lo + dt, o[0], float(o[3]), p, g)
+            lift = [(g[0] - g_lo) / dt ** 3]
+    # the trailing leg's force in double support: an interior minimum (a dip
+    # before its final descent to liftoff) reaching 0 would move liftoff earlier
+    dip = _interior_dip([gv[0] for gv in gs_ds])
+    # the swing foot's height from the section to touchdown: a dip to 0 before
+    # its final descent would be an earlier touchdown
+    swing_dip = _interior_dip([gv[0] for i, gv in zip(ss, gs_ss) if i < i_td])
+    vals = {
+        "trailing_force_dip": dip,
+        "swing_dip": swing_dip,
+        "stance_force_touchdown": g_pre[1],
+        "stance_force_min": min(f_ss) if f_ss else g_pre[1],
+        "leading_force_touchdown": g_post[1],
+        "leading_force_min": min(gv[1] for gv in gs_ds) if gs_ds else g_post[1],
+        "double_support_time": float(t[i_lo] - t[i_td]),
+        "liftoff_before_section": float(0.5 * ctx.period - t[i_lo]),
+        "swing_clearance": float(g0[0]),
+        "swing_lift": float(min(lift)) if lift else float("nan"),
+        "tilt_margin": float(min(tilt)),
+    }
+    _ = y_end
+    return build({k: float(v) for k, v in vals.items() if math.isfinite(float(v))})

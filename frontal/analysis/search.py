@@ -1,0 +1,760 @@
+"""Minimum stride frequency (continuation in omega_s) and minimum hip width (bisection).
+
+The cycle is followed from a high stride frequency downwards, each solve
+warm-started from a secant predictor through the two previous orbits, with
+adaptive steps (floor far below the resolution). A failed step is retried by
+other routes (fresh variational Jacobian from the last orbit, finite
+differences with margin-aware probes, plain iteration of the map, Nelder-Mead
+for the small models) and, where a real multiplier approaches +1, by
+pseudo-arclength continuation in (state, omega), which follows a fold around.
+The branch's end is named by what ends it: the event margin that vanishes
+(grazing, fall), a fold, the end of the scan, or, only when every route
+failed, a solver failure. Stability edges are bisected between two orbits that
+exist, and named by the multiplier that crossed (flip, fold, torus).
+
+omega_s,min is the lower edge of the lowest stable band on the followed branch
+(``rule="lowest"``); ``rule="first"`` keeps the earlier baseline, the lower
+edge of the first band met on the way down. Both are reported.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from . import margins as mg
+from ..dynamics import status as st
+from ..dynamics import validation
+from ..dynamics.validation import default_omega_max  # noqa: F401  (re-exported)
+from .continuation import Band, ContinuationSettings, Edge, arclength
+from ..dynamics.models import get_model
+from .orbits import OrbitResult, multiplier_kind, periodic_orbit
+from ..dynamics.params import ModelParams
+
+CROSSING = {"flip": "flip", "fold": "fold", "torus": "torus", "grazing": "grazing",
+            "fall": "fall", "scan_limit": "none", "solver_failure": "solver_failure"}
+"""``MinFrequencyResult.crossing`` from the edge kind (``"none"``: stable to the scan's end)."""
+
+GRAZING_REL = 0.05
+"""A margin below this fraction of its natural scale (:func:`frontal.analysis.margins.scales`)
+at the last orbit of a branch, with the branch failing within ``step_min``
+below, is taken as the margin that vanishes there."""
+
+
+@dataclass
+class MinFrequencyResult:
+    """Outcome of :func:`min_stride_frequency`: a view over the followed branch.
+
+    Attributes
+    ----------
+    omega : float
+        omega_s,min (rad/s): the lowest stable frequency found in the chosen
+        band (lowest band, or first band met with ``rule="first"``); ``nan``
+        when no stable cycle was met.
+    bracket : (float, float)
+        (other side of the edge, stable side) frequencies (rad/s).
+    edge : Edge
+        The band's lower edge: ``kind`` (flip, fold, torus, grazing, fall,
+        scan_limit, solver_failure), ``event`` (the vanishing margin of a
+        grazing edge), ``omega`` and the evidence.
+    bands : list of Band
+        Every stable band on the followed branch, top down, with both edges.
+    special_points : list of Edge
+        Every edge found along the branch (including those between unstable parts).
+    crossing : str
+        The edge kind for callers of the earlier interface (``"none"`` when
+        the cycle was stable to the scan's end, see ``at_scan_limit``).
+    reason : str
+        What happens at the edge, in words.
+    orbit : OrbitResult
+        The stable orbit at ``omega``.
+    upper_edge : float
+        Upper edge of the chosen band (rad/s), ``nan`` if it reaches the top of
+        the scan (``omega_max``).
+    omega_first_band, omega_lowest_band : float
+        omega_s,min by the two rules (rad/s).
+    branch : pandas.DataFrame
+        Every solve (accepted and rejected): omega, max_multiplier, stable,
+        status, reason, dominant, route, accepted and the event margins.
+    """
+
+    model: str
+    params: ModelParams
+    omega: float
+    bracket: tuple
+    crossing: str
+    reason: str
+    orbit: OrbitResult | None
+    upper_edge: float
+    omega_max: float
+    branch: pd.DataFrame = field(repr=False)
+    control: dict | None = None
+    nmaps: int = 0
+    edge: Edge | None = None
+    bands: list = field(default_factory=list)
+    special_points: list = field(default_factory=list)
+    rule: str = "lowest"
+    omega_first_band: float = math.nan
+    omega_lowest_band: float = math.nan
+    branch_end: Edge | None = None
+
+    @property
+    def omega_hz(self) -> float:
+        return self.omega / (2 * math.pi)
+
+    @property
+    def found(self) -> bool:
+        return math.isfinite(self.omega)
+
+    @property
+    def at_scan_limit(self) -> bool:
+        """True when the cycle was stable down to ``omega_min`` of the scan: then
+        ``omega`` is an upper bound on omega_s,min, not an edge."""
+        return self.found and self.edge is not None and self.edge.kind == "scan_limit"
+
+    @property
+    def n_bands(self) -> int:
+        return len(self.bands)
+
+    def bands_text(self) -> str:
+        """``[low, high] (lower kind / upper kind); ...`` in rad/s, top down."""
+        return "; ".join(f"[{b.omega_low:.2f}, {b.omega_high:.2f}] ({b.lower.kind}/{b.upper.kind})"
+                         for b in self.bands)
+
+    def summary(self) -> str:
+        """One line per special point of the branch (top down), then the bands and omega_s,min."""
+        lines = [f"{self.model}: {len(self.branch)} solves, {self.nmaps} maps"]
+        for e in self.special_points:
+            ev = f" [{e.event}]" if e.event else ""
+            lines.append(f"  {e.kind:<14s} omega = {e.omega:9.4f} rad/s  bracket "
+                         f"[{e.bracket[0]:.4f}, {e.bracket[1]:.4f}]  value {e.value:.4g}{ev}")
+        lines.append(f"  bands: {self.bands_text() or 'none'}")
+        lines.append(f"  omega_s,min = {self.omega:.4f} rad/s ({self.rule} band, "
+                     f"lower edge {self.crossing})")
+        return "\n".join(lines)
+
+    def to_dict(self) -> dict:
+        d = {"model": self.model, "omega_min": self.omega, "omega_min_hz": self.omega_hz,
+             "bracket_low": self.bracket[0], "bracket_high": self.bracket[1],
+             "crossing": self.crossing, "reason": self.reason,
+             "upper_edge": self.upper_edge, "omega_max": self.omega_max,
+             "at_scan_limit": self.at_scan_limit,
+             "max_multiplier_at_edge": self.orbit.max_multiplier if self.orbit else math.nan,
+             "nmaps": self.nmaps, "found": self.found, "rule": self.rule,
+             "n_bands": self.n_bands, "omega_min_first_band": self.omega_first_band,
+             "omega_min_lowest_band": self.omega_lowest_band, "bands": self.bands_text(),
+             "branch_end": self.branch_end.kind if self.branch_end else "",
+             "branch_end_event": (self.branch_end.event or "") if self.branch_end else "",
+             "branch_end_omega": self.branch_end.omega if self.branch_end else math.nan}
+        e = self.edge or Edge("scan_limit", math.nan)
+        d.update(e.to_dict() if self.edge else {k: (math.nan if "omega" in k or "value" in k
+                                                     or "precision" in k else "")
+                                                for k in e.to_dict()})
+        if self.orbit is not None:
+            d.update(self.orbit.margins.flat() if hasattr(self.orbit.margins, "flat") else {})
+        return d
+
+    def plot(self, ax=None):
+        """Largest multiplier modulus along the branch: stable parts solid, unstable dotted."""
+        import matplotlib.pyplot as plt
+
+        ax = ax or plt.gca()
+        b = self.branch[self.branch.accepted].sort_values("omega")
+        mu = b.max_multiplier.to_numpy()
+        om = b.omega.to_numpy()
+        line, = ax.plot(om, np.where(b.stable, mu, np.nan), "-", label=f"{self.model}")
+        ax.plot(om, mu, ":", color=line.get_color())
+        ax.axhline(1.0, color="k", lw=0.8)
+        if self.found:
+            ax.axvline(self.omega, color="C3", ls="--", lw=0.8)
+        ax.set_xlabel(r"stride frequency $\omega_s$ (rad/s)")
+        ax.set_ylabel(r"largest $|\mu|$")
+        return ax
+
+    def __repr__(self):
+        ev = f" ({self.edge.event})" if self.edge is not None and self.edge.event else ""
+        return (f"MinFrequencyResult({self.model}: omega_min={self.omega:.3f} rad/s "
+                f"({self.omega_hz:.3f} Hz), edge={self.crossing}{ev}, "
+                f"upper_edge={self.upper_edge:.3f}, bands={self.n_bands})")
+
+
+def _dominant(r: OrbitResult):
+    mu = r.multipliers
+    if mu is None or len(mu) == 0:
+        return complex(math.nan)
+    return complex(mu[int(np.argmax(np.abs(mu)))])
+
+
+def _row(r: OrbitResult, route: str, accepted: bool) -> dict:
+    d = {"omega": r.omega, "max_multiplier": r.max_multiplier, "stable": r.stable,
+         "status": r.status, "reason": st.SHORT.get(r.status, str(r.status)),
+         "dominant": _kind(r.multipliers) if r.exists else "none", "route": route,
+         "accepted": accepted, "iterations": r.iterations,
+         "near_event": st.SHORT.get(r.near_event, "") if r.near_event else ""}
+    if r.exists and r.margins:
+        d.update(r.margins.flat())
+    return d
+
+
+def _kind(mu) -> str:
+    k = multiplier_kind(mu)
+    return "torus" if k == "complex" else k
+
+
+MAX_JUMPS = 4
+"""Steps per walk shortened to land just before a margin's predicted zero."""
+
+
+class _Branch:
+    """The stride-frequency continuation of one cycle (see :func:`min_stride_frequency`)."""
+
+    def __init__(self, params, model, control, settings, kw, orbit_fn, until_stable=False):
+        self.params, self.model, self.control = params, model, control
+        self.s = settings
+        self.kw = kw
+        self.orbit = orbit_fn or periodic_orbit
+        self.engine = orbit_fn is None
+        self.rows = []
+        self.nmaps = 0
+        self.nsolves = 0
+        self.acc = []        # accepted orbits, in the order found
+        self.special = []
+        self.scales = mg.scales(params)
+        self.until_stable = until_stable  # stop walking at the first stable orbit
+
+    # ------------------------------------------------------------ solves
+    def _call(self, omega, route, **kw):
+        self.nsolves += 1
+        r = self.orbit(self.params, self.model, omega, **{**self.kw, **kw})
+        self.nmaps += r.nmaps
+        return r
+
+    def solve(self, omega, guess, J=None, route="predictor"):
+        """One warm-started solve (a stale chord matrix is retried with a fresh Jacobian)."""
+        r = self._call(omega, route, guess=guess, _jacobian=J)
+        if not r.exists and J is not None and not r.near_event:
+            r = self._call(omega, route, guess=guess)
+        return r
+
+    def retry(self, omega, last, hist, expensive=False):
+        """Other routes from the last orbit before a step is declared failed.
+
+        The cheap routes (a fresh Jacobian from the last orbit, finite
+        differences) come first; plain iteration of the map and Nelder-Mead
+        (small models) only when no event margin explains the failure. A fresh
+        start (the model's rough initial state) is never tried: it may jump to
+        another branch.
+        """
+        if not expensive:
+            routes = [("last_state", dict(guess=last.state))]
+            if self.engine:
+                routes.append(("finite_differences", dict(guess=last.state, jacobian="fd")))
+        else:
+            routes = [("map_iteration", None)] if self.engine else []
+            if len(last.state) <= 5:
+                routes.append(("nelder_mead", dict(guess=last.state, method="nelder-mead")))
+        for name, kw in routes:
+            if kw is None:
+                guess = self._settled(omega, last.state)
+                if guess is None:
+                    continue
+                kw = dict(guess=guess)
+            r = self._call(omega, name, **kw)
+            if name == "nelder_mead" and r.exists:
+                # polish the Nelder-Mead point with Newton (and its multipliers)
+                r2 = self._call(omega, name, guess=r.state)
+                r = r2 if r2.exists else r
+            hist.append((name, r.history, r.near_event))
+            if r.exists:
+                return r, name, hist
+            self.rows.append(_row(r, name, False))
+        return None, None, hist
+
+    def _settled(self, omega, x0, n=40):
+        from .orbits import MapContext, settle
+
+        ctx = MapContext.build(self.params, self.model, omega, self.control,
+                               **{k: v for k, v in self.kw.items() if k in ("rtol", "atol")})
+        x, s = settle(ctx, x0, n)
+        self.nmaps += ctx.nmaps
+        return None if s else x
+
+    def accept(self, r, route):
+        self.acc.append(r)
+        self.rows.append(_row(r, route, True))
+
+    # ------------------------------------------------------------ the walk
+    def first_orbit(self):
+        """The first orbit: at omega_max, else at the middle of the scan, else walking down."""
+        s = self.s
+        tried = []
+        cands = [s.omega_max, 0.5 * (s.omega_max + s.omega_min)]
+        om = s.omega_max - s.step
+        while om >= s.omega_min - 1e-12:
+            cands.append(om)
+            om -= s.step
+        for om in cands:
+            if any(abs(om - t) < 0.5 * s.step for t in tried):
+                continue
+            tried.append(om)
+            r = self._call(om, "start", guess=None)
+            if r.exists:
+                self.accept(r, "start")
+                return r
+            self.rows.append(_row(r, "start", False))
+        return None
+
+    def predictor(self, seq, om):
+        a = seq[-1]
+        if len(seq) < 2:
+            return a.state
+        b = seq[-2]
+        return a.state + (a.state - b.state) * (om - a.omega) / (a.omega - b.omega)
+
+    def _margin_root(self, seq, h):
+        """Where the margin closest to zero is predicted to vanish (secant), if within ``h``."""
+        if len(seq) < 2 or not seq[-1].margins or not seq[-2].margins:
+            return None
+        a, b = seq[-1], seq[-2]
+        best = None
+        for n, m in a.margins.items():
+            if n not in b.margins:
+                continue
+            m1, m2 = m.value, b.margins[n].value
+            if not (0 < m1 < m2):
+                continue
+            root = a.omega + m1 * (a.omega - b.omega) / (m2 - m1)
+            dist = abs(root - a.omega)
+            if dist < h and (best is None or dist < best):
+                best = dist
+        return best
+
+    def walk(self, seq, direction=-1):
+        """Continue from ``seq[-1]`` in ``direction`` (-1 down, +1 up); the Edge that ends it."""
+        s = self.s
+        h = s.step
+        bound = s.omega_min if direction < 0 else s.omega_max
+        jumps = 0
+        while self.nsolves < s.max_points:
+            last = seq[-1]
+            if abs(last.omega - bound) <= 1e-9:
+                return Edge("scan_limit", bound, tuple(sorted((bound, last.omega))),
+                            evidence={"mu_last": _dominant(last)}, precision=0.0)
+            hs = h
+            d = self._margin_root(seq, h) if jumps < MAX_JUMPS else None
+            if d is not None and d > 0.75 * s.step_min:
+                hs = max(0.5 * s.step_min, d - 0.5 * s.step_min)  # land just before the zero
+                jumps += 1
+            om = last.omega + direction * hs
+            om = max(om, bound) if direction < 0 else min(om, bound)
+            r = self.solve(om, self.predictor(seq, om), last.jacobian)
+            if r.exists:
+                self.accept(r, "predictor")
+                seq.append(r)
+                if self.until_stable and r.stable:
+                    return None
+                h = min(s.step, 1.6 * h)
+                continue
+            self.rows.append(_row(r, "predictor", False))
+            if abs(last.omega - om) > s.step_min * 1.0001:
+                h = max(s.step_min, 0.5 * abs(last.omega - om))
+                continue
+            hist = [("predictor", r.history, r.near_event)]
+            r2, route, hist = self.retry(om, last, hist)
+            if r2 is None:
+                graze = self.vanishing_margin(last, hist)
+                if graze is not None:
+                    return self.grazing(seq, om, graze, [x[2] for x in hist if x[2]])
+                r2, route, hist = self.retry(om, last, hist, expensive=True)
+            if r2 is not None:
+                self.accept(r2, route)
+                seq.append(r2)
+                continue
+            return self.classify_end(seq, om, hist)
+        last = seq[-1]
+        return Edge("solver_failure", last.omega, (last.omega, last.omega),
+                    evidence={"note": "solve cap reached"}, history=[])
+
+    # ------------------------------------------------------------ naming the end
+    def vanishing_margin(self, last, hist):
+        """Name of the margin that vanishes at the branch end, or ``None``.
+
+        A margin below :data:`GRAZING_REL` of its scale at the last orbit; the
+        one the failing trials' statuses point at first, then the smallest.
+        """
+        near = [x[2] for x in hist if x[2]]
+        mar = last.margins or {}
+        sc = self.scales
+        pointed = set()
+        for code in near:
+            pointed.update(mg.STATUS_MARGINS.get(code, ()))
+        cand = [(m.value / sc.get(n, 1.0), n) for n, m in mar.items()
+                if m.value / sc.get(n, 1.0) < GRAZING_REL and n not in mg.ONLY_WHEN_POINTED]
+        if not cand:
+            # margins that are only meaningful next to the failure they guard
+            cand = [(m.value / sc.get(n, 1.0), n) for n, m in mar.items()
+                    if n in mg.ONLY_WHEN_POINTED and n in pointed
+                    and m.value / sc.get(n, 1.0) < GRAZING_REL]
+        if not cand:
+            return None
+        cand.sort(key=lambda c: (c[1] not in pointed, c[0]))
+        name = cand[0][1]
+        if name == "stance_force_min" and "stance_force_touchdown" in mar and (
+                mar["stance_force_touchdown"].value - mar[name].value <= 1e-6 * sc[name]):
+            name = "stance_force_touchdown"  # the smallest force is the one at touchdown
+        return name
+
+    def classify_end(self, seq, om_fail, hist):
+        last = seq[-1]
+        near = [x[2] for x in hist if x[2]]
+        mar = last.margins or {}
+        fold = self.fold(seq, om_fail)
+        if fold is not None:
+            return fold
+        return Edge("solver_failure", 0.5 * (last.omega + om_fail),
+                    tuple(sorted((om_fail, last.omega))),
+                    evidence={"mu_last": _dominant(last),
+                              "near_event": [st.SHORT.get(c, c) for c in near],
+                              "margins_last": {k: v.value for k, v in mar.items()}},
+                    precision=abs(last.omega - om_fail),
+                    history=[(n, list(x)) for n, x, _ in hist])
+
+    def grazing(self, seq, om_fail, name, near):
+        """Edge where margin ``name`` vanishes: its zero by a secant through the last orbits."""
+        last = seq[-1]
+        m1 = last.margins[name].value
+        om_root = last.omega
+        prev = [r for r in seq[-3:-1] if r.exists and name in r.margins]
+        if prev:
+            p = prev[-1]
+            m2 = p.margins[name].value
+            if m2 != m1:
+                om_root = last.omega + (0.0 - m1) * (p.omega - last.omega) / (m2 - m1)
+        lo, hi = sorted((om_fail, last.omega))
+        om_root = min(max(om_root, lo), hi)
+        kind = "fall" if name == "tilt_margin" else "grazing"
+        return Edge(kind, om_root, (lo, hi), event=name,
+                    evidence={"margin_last": m1, "margin_unit": last.margins[name].unit,
+                              "mu_last": _dominant(last),
+                              "near_event": [st.SHORT.get(c, c) for c in near]},
+                    precision=hi - lo)
+
+    def fold(self, seq, om_fail):
+        """Pseudo-arclength from the last two orbits when a real multiplier is near +1."""
+        if not self.engine or len(seq) < 2:
+            return None
+        last = seq[-1]
+        mu = last.multipliers
+        real = [m.real for m in mu if abs(m.imag) < 1e-9 and m.real > 0]
+        if not real or min(abs(x - 1) for x in real) > self.s.fold_window:
+            return None
+        from .orbits import MapContext, jacobian_variational
+
+        kwt = {k: v for k, v in self.kw.items() if k in ("rtol", "atol")}
+        ctxs = {}
+
+        def ctx(om):
+            key = round(om, 12)
+            if key not in ctxs:
+                ctxs[key] = MapContext.build(self.params, self.model, om, self.control, **kwt)
+            return ctxs[key]
+
+        def F(z):
+            c = ctx(z[-1])
+            y, s = c(z[:-1])
+            self.nmaps += 1
+            return y - z[:-1], s
+
+        def jac(z):
+            x, om = z[:-1], z[-1]
+            J = jacobian_variational(ctx(om), x)
+            if J is None:
+                return None
+            d = 1e-6 * om
+            fp, s1 = ctx(om + d)(x)
+            fm, s2 = ctx(om - d)(x)
+            if s1 or s2:
+                return None
+            return np.column_stack([J - np.eye(len(x)), (fp - fm) / (2 * d)])
+
+        prev = seq[-2]
+        z0 = np.append(prev.state, prev.omega)
+        z1 = np.append(last.state, last.omega)
+        res = arclength(F, z0, z1, ds=min(np.linalg.norm(z1 - z0), 4 * self.s.step_min),
+                        max_steps=80, tol=1e-9, jac=jac)
+        if not res.folds:
+            return None
+        f = res.folds[0]
+        return Edge("fold", f["lam"], tuple(sorted(f["bracket"])),
+                    evidence={"mu_last": _dominant(last), "points": len(res.points),
+                              "turn": f["lam"]},
+                    precision=abs(f["bracket"][1] - f["bracket"][0]))
+
+    # ------------------------------------------------------------ stability edges
+    def _solve_between(self, om, a, b):
+        near = a if abs(om - a.omega) <= abs(om - b.omega) else b
+        guess = a.state + (b.state - a.state) * (om - a.omega) / (b.omega - a.omega)
+        r = self.solve(om, guess, near.jacobian, route="bisection")
+        if not r.exists:
+            r2 = self.solve(om, near.state, None, route="bisection")
+            r = r2 if r2.exists else r
+        return r
+
+    def bisect(self, a, b):
+        """Narrow a stability change between existing orbits ``a`` (above) and ``b`` (below).
+
+        Each round solves one orbit at the interpolated crossing of
+        max|mu| = 1 while the bracket is wide, then a pair +-0.45 resolution
+        around it (every third round: the midpoint), so a smooth crossing is
+        bracketed to the resolution in a few solves.
+        """
+        res = self.s.resolution
+        k = 0
+        while abs(a.omega - b.omega) > res and self.nsolves < self.s.max_points:
+            k += 1
+            lo, hi = b.omega, a.omega
+            ma, mb = a.max_multiplier, b.max_multiplier
+            if k % 3 == 0 or hi - lo < 2.5 * res or mb == ma:
+                targets = [0.5 * (lo + hi)]
+            else:
+                c = hi + (1.0 - ma) * (lo - hi) / (mb - ma)
+                if hi - lo > 8 * res:  # far: one regula-falsi point, kept off the ends
+                    targets = [min(max(c, lo + 0.2 * (hi - lo)), hi - 0.2 * (hi - lo))]
+                else:
+                    c = min(max(c, lo + 0.5 * res), hi - 0.5 * res)
+                    targets = [t for t in (c + 0.45 * res, c - 0.45 * res) if lo < t < hi]
+            failed = False
+            for om in targets:
+                if not (b.omega < om < a.omega):
+                    continue
+                r = self._solve_between(om, a, b)
+                if not r.exists:
+                    self.rows.append(_row(r, "bisection", False))
+                    failed = True
+                    break
+                self.accept(r, "bisection")
+                if r.stable == a.stable:
+                    a = r
+                else:
+                    b = r
+            if failed:
+                break
+        sta, uns = (a, b) if a.stable else (b, a)
+        kind = _kind(uns.multipliers)
+        ma, mb = a.max_multiplier, b.max_multiplier
+        om = a.omega + (1.0 - ma) * (b.omega - a.omega) / (mb - ma) if mb != ma else a.omega
+        om = min(max(om, b.omega), a.omega)
+        return Edge(kind, om, (b.omega, a.omega),
+                    evidence={"mu_stable": _dominant(sta), "mu_unstable": _dominant(uns),
+                              "mu_above": _dominant(a), "mu_below": _dominant(b)},
+                    precision=a.omega - b.omega), sta
+
+    def run(self):
+        top = self.first_orbit()
+        if top is None:
+            return None, []
+        top_end = None
+        if top.omega < self.s.omega_max - 1e-9:
+            top_end = self.walk([top], +1)  # where the branch begins, above the start
+        end = self.walk([top], -1)
+        pts = sorted(self.acc, key=lambda r: -r.omega)
+        changes = [(pts[i], pts[i + 1]) for i in range(len(pts) - 1)
+                   if pts[i].stable != pts[i + 1].stable]
+        edges = {}
+        for a, b in changes:
+            e, sta = self.bisect(a, b)
+            edges[(a.omega, b.omega)] = (e, sta)
+        pts = sorted(self.acc, key=lambda r: -r.omega)
+        # bands: maximal runs of stable orbits
+        bands = []
+        i = 0
+        top_edge = top_end or Edge("scan_limit", self.s.omega_max,
+                                   (pts[0].omega, self.s.omega_max), precision=0.0)
+        specials = [e for e, _ in edges.values()] + ([top_end] if top_end else [])
+        while i < len(pts):
+            if not pts[i].stable:
+                i += 1
+                continue
+            j = i
+            while j + 1 < len(pts) and pts[j + 1].stable:
+                j += 1
+            hi, lo = pts[i], pts[j]
+            upper = top_edge if i == 0 else self._edge_between(edges, pts[i - 1], hi)
+            lower = end if j == len(pts) - 1 else self._edge_between(edges, lo, pts[j + 1])
+            bands.append(Band(lower=lower, upper=upper, low_orbit=lo, high_orbit=hi))
+            i = j + 1
+        self.special = sorted(specials + [end], key=lambda e: -e.omega)
+        return end, bands
+
+    @staticmethod
+    def _edge_between(edges, a, b):
+        # the bisection points are in the sorted list: the edge whose bracket
+        # holds this neighbouring pair
+        for (oa, ob), (e, _) in edges.items():
+            if e.bracket[0] <= min(a.omega, b.omega) + 1e-12 and \
+                    e.bracket[1] >= max(a.omega, b.omega) - 1e-12:
+                return e
+        kind = _kind((b if not b.stable else a).multipliers)
+        return Edge(kind, 0.5 * (a.omega + b.omega), (b.omega, a.omega),
+                    precision=a.omega - b.omega)
+
+
+def _reason(edge: Edge) -> str:
+    if edge is None:
+        return "no stable cycle between omega_min and omega_max"
+    if edge.kind == "scan_limit":
+        return "stable down to omega_min"
+    if edge.kind == "solver_failure":
+        return "solver failure: no route found the orbit below this frequency"
+    return edge.label
+
+
+def min_stride_frequency(params: ModelParams, model="fixed_hip", control=None,
+                         omega_max=None, omega_min=None, step=None, resolution=0.01,
+                         rtol=None, atol=None, orbit_fn=None, rule="lowest", step_min=None,
+                         max_points=3000) -> MinFrequencyResult:
+    """Minimum stride frequency omega_s,min for a stable symmetric cycle.
+
+    Parameters
+    ----------
+    params : ModelParams
+    model : str
+        ``"fixed_hip"``, ``"fixed_ankle"`` or ``"extended"``.
+    control : dict, optional
+        Active stance control gains (see :func:`frontal.periodic_orbit`).
+    omega_max : float, optional
+        Where the downward continuation starts (rad/s); default
+        :func:`default_omega_max`.
+    omega_min : float, optional
+        Where it stops (rad/s); default 0.2 x omega_max.
+    step : float, optional
+        Largest continuation step (rad/s); default omega_max / 60.
+    resolution : float
+        Width to which stability edges are bisected (rad/s), default 0.01.
+    step_min : float, optional
+        Step floor (rad/s) to which a branch end is located; default
+        ``resolution / 8``.
+    rule : {"lowest", "first"}
+        omega_s,min from the lowest stable band (default) or the first band
+        met on the way down.
+    orbit_fn : callable, optional
+        Orbit solver with the signature of :func:`frontal.periodic_orbit`
+        (default); :mod:`frontal.analysis.reference` passes its SciPy route here.
+    max_points : int
+        Cap on the number of orbit solves.
+
+    Returns
+    -------
+    MinFrequencyResult
+    """
+    validation.check_search(params, model, control=control, omega_max=omega_max,
+                            omega_min=omega_min, step=step, resolution=resolution, rtol=rtol,
+                            atol=atol, rule=rule, step_min=step_min, max_points=max_points)
+    model = get_model(model)
+    if not (isinstance(resolution, (int, float)) and math.isfinite(resolution)
+            and resolution > 0):
+        raise ValueError(f"resolution must be > 0 rad/s, got {resolution!r}")
+    omega_max = default_omega_max(params) if omega_max is None else float(omega_max)
+    omega_min = 0.2 * omega_max if omega_min is None else float(omega_min)
+    if not (0 < omega_min < omega_max):
+        raise ValueError(f"need 0 < omega_min < omega_max, got {omega_min!r}, {omega_max!r}")
+    step = omega_max / 60 if step is None else float(step)
+    step_min = min(resolution / 8, step) if step_min is None else float(step_min)
+    settings = ContinuationSettings(omega_max=omega_max, omega_min=omega_min, step=step,
+                                    step_min=step_min, resolution=float(resolution), rule=rule,
+                                    max_points=int(max_points))
+    kw = {"control": control, "describe_orbit": False}
+    if rtol is not None:
+        kw["rtol"] = rtol
+    if atol is not None:
+        kw["atol"] = atol
+    br = _Branch(params, model, control, settings, kw, orbit_fn)
+    end, bands = br.run()
+    branch = pd.DataFrame(br.rows)
+    if len(branch):
+        branch = branch.sort_values("omega", ascending=False, ignore_index=True)
+    first = bands[0] if bands else None
+    lowest = bands[-1] if bands else None
+    chosen = lowest if rule == "lowest" else first
+    if chosen is None:
+        return MinFrequencyResult(model.name, params, math.nan, (math.nan, math.nan), "none",
+                                  _reason(None), None, math.nan, omega_max, branch, control,
+                                  br.nmaps, None, [], br.special, rule, math.nan, math.nan,
+                                  end)
+    hi = chosen.low_orbit
+    e = chosen.lower
+    lo_omega = e.bracket[0] if e.kind != "scan_limit" else omega_min
+    upper = math.nan if chosen.upper.kind == "scan_limit" else chosen.upper.omega
+    if hi.exists and hi.margins is not None:  # durations and step width for the edge orbit
+        from .orbits import MapContext, describe
+
+        ctx = MapContext.build(params, model, hi.omega, control,
+                               **{k: v for k, v in kw.items() if k in ("rtol", "atol")})
+        hi.durations, hi.step_width = describe(ctx, hi.state)
+    return MinFrequencyResult(model.name, params, hi.omega, (lo_omega, hi.omega),
+                              CROSSING[e.kind], _reason(e), hi, upper, omega_max, branch,
+                              control, br.nmaps, e, bands, br.special, rule,
+                              first.omega_low, lowest.omega_low, end)
+
+
+def has_stable_cycle(params: ModelParams, model="fixed_hip", control=None, omega_max=None,
+                     omega_min=None, step=None, rtol=None, atol=None, orbit_fn=None,
+                     **_ignored) -> bool:
+    """Whether the followed branch has a stable cycle anywhere in the scan.
+
+    The same continuation as :func:`min_stride_frequency`, stopped at the first
+    stable orbit (no edges are located).
+    """
+    model = get_model(model)
+    omega_max = default_omega_max(params) if omega_max is None else float(omega_max)
+    omega_min = 0.2 * omega_max if omega_min is None else float(omega_min)
+    step = omega_max / 60 if step is None else float(step)
+    settings = ContinuationSettings(omega_max=omega_max, omega_min=omega_min, step=step,
+                                    step_min=min(0.01 / 8, step))
+    kw = {"control": control, "describe_orbit": False}
+    if rtol is not None:
+        kw["rtol"] = rtol
+    if atol is not None:
+        kw["atol"] = atol
+    br = _Branch(params, model, control, settings, kw, orbit_fn, until_stable=True)
+    top = br.first_orbit()
+    if top is None:
+        return False
+    if top.stable:
+        return True
+    br.walk([top], -1)
+    if any(r.stable for r in br.acc):
+        return True
+    if top.omega < omega_max - 1e-9:
+        br.walk([top], +1)
+    return any(r.stable for r in br.acc)
+
+
+def min_hip_width(params: ModelParams, model="fixed_hip", lo=0.01, hi=None, resolution=1e-3,
+                  **kw) -> float:
+    """Smallest hip width (m) at which a stable cycle exists at some stride frequency.
+
+    Bisection on ``hip_width`` between ``lo`` and ``hi`` (default: 2 x the
+    current width) with :func:`min_stride_frequency` as the test. Assumes one
+    threshold in between (paper §"Effect of hip width"); returns ``nan`` if
+    ``hi`` has no stable cycle, ``lo`` if ``lo`` already has one.
+    """
+    validation.model_params(params)
+    hi = 2 * params.hip_width if hi is None else validation.number("hi", hi, 0, None, lo_open=True)
+    lo = validation.number("lo", lo, 0, hi, lo_open=True, hi_open=True)
+    # a bisection that the floats can finish: at least 1e-9 of the bracket's top
+    resolution = validation.number("resolution", resolution, validation.MIN_RELATIVE_RESOLUTION * hi,
+                                   hi - lo)
+    if not has_stable_cycle(params.replace(hip_width=hi), model, **kw):
+        return math.nan
+    if has_stable_cycle(params.replace(hip_width=lo), model, **kw):
+        return lo
+    while hi - lo > resolution:
+        mid = 0.5 * (lo + hi)
+        if has_stable_cycle(params.replace(hip_width=mid), model, **kw):
+            hi = mid
+        else:
+            lo = mid
+    return hi

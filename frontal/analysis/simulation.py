@@ -1,0 +1,189 @@
+"""Simulation over many strides, in the world frame, as a result object."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from ..dynamics import status as st
+from .orbits import DEFAULT_ATOL, DEFAULT_RTOL, MAX_STEPS, MapContext
+from ..dynamics.params import ModelParams
+
+PHASE_NAMES = {0: "single", 1: "double"}
+
+
+@dataclass
+class Trajectory:
+    """A simulated run.
+
+    Attributes
+    ----------
+    t : ndarray
+        Time (s) from the first Poincare section.
+    phase : ndarray of int
+        0 single support, 1 double support.
+    stance : ndarray of int
+        Which physical leg is the stance (trailing) leg: 0 left, 1 right.
+    y : ndarray
+        State in the stance leg's (canonical) frame, columns ``state_names``.
+    points : dict of ndarray
+        World-frame positions (n x 2) of ``torso``, ``stance_foot``,
+        ``stance_hip``, ``swing_hip``, ``swing_foot`` (x lateral, y up; m).
+    forces : ndarray
+        (n x 2) stance/trailing and swing/leading leg forces (N).
+    events : list of (t, kind)
+        ``touchdown``, ``liftoff`` or a failure reason.
+    status : int, reason : str
+        Why the run ended early (0 / "ok" when it reached the end).
+    """
+
+    model: str
+    params: ModelParams
+    omega: float
+    t: np.ndarray
+    phase: np.ndarray
+    stance: np.ndarray
+    y: np.ndarray
+    state_names: tuple
+    points: dict
+    forces: np.ndarray
+    events: list
+    status: int
+
+    @property
+    def reason(self) -> str:
+        return st.reason(self.status)
+
+    def to_frame(self) -> pd.DataFrame:
+        """One row per recorded instant: time, phase, state, forces, world positions."""
+        df = pd.DataFrame(self.y, columns=list(self.state_names))
+        df.insert(0, "t", self.t)
+        df.insert(1, "phase", [PHASE_NAMES.get(int(k), str(k)) for k in self.phase])
+        df.insert(2, "stance_leg", np.where(self.stance == 0, "left", "right"))
+        df["F_stance"] = self.forces[:, 0]
+        df["F_swing"] = self.forces[:, 1]
+        for name, xy in self.points.items():
+            df[f"{name}_x"] = xy[:, 0]
+            df[f"{name}_y"] = xy[:, 1]
+        return df
+
+    def plot(self, fig=None):
+        """Torso sway, leg lengths, tilt and leg forces against time."""
+        import matplotlib.pyplot as plt
+
+        fig = fig or plt.figure(figsize=(8, 7))
+        axs = fig.subplots(4, 1, sharex=True)
+        t = self.t
+        axs[0].plot(t, self.points["torso"][:, 0], label="torso x")
+        axs[0].set_ylabel("torso x (m)")
+        axs[1].plot(t, self.y[:, 0], label="stance leg")
+        axs[1].plot(t, self.y[:, 4], label="swing / leading leg")
+        axs[1].set_ylabel("leg length (m)")
+        axs[1].legend(fontsize=8)
+        axs[2].plot(t, np.degrees(self.y[:, 1]))
+        axs[2].set_ylabel(f"{self.state_names[1]} (deg)")
+        axs[3].plot(t, self.forces[:, 0], label="stance / trailing")
+        axs[3].plot(t, self.forces[:, 1], label="leading")
+        axs[3].set_ylabel("leg force (N)")
+        axs[3].set_xlabel("time (s)")
+        axs[3].legend(fontsize=8)
+        ds = self.phase == 1
+        for ax in axs:
+            ax.fill_between(t, 0, 1, where=ds, transform=ax.get_xaxis_transform(),
+                            color="0.9", lw=0)
+        axs[0].set_title(f"{self.model}, $\\omega_s$ = {self.omega:.2f} rad/s "
+                         "(grey: double support)")
+        fig.tight_layout()
+        return fig
+
+
+def simulate(params: ModelParams, model="fixed_hip", omega: float = 20.0, state=None,
+             strides: float = 10, control=None, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL,
+             stop_on_early_touchdown=False) -> Trajectory:
+    """Simulate ``strides`` strides from a Poincare-section state.
+
+    Parameters
+    ----------
+    params : ModelParams
+    model : str
+    omega : float
+        Stride frequency omega_s (rad/s).
+    state : array_like, optional
+        Section state (single support at mid-swing, left leg in stance);
+        default: the model's rough initial state.
+    strides : float
+        Duration in strides (one stride T = 2 pi / omega_s = two steps), > 0.
+    control : dict, optional
+        Active stance control (see :func:`frontal.periodic_orbit`).
+
+    Returns
+    -------
+    Trajectory
+        In the world frame: the left foot starts at x = -w/2 (the pelvis
+        centre over x = 0 when upright).
+    """
+    if not (np.isfinite(strides) and strides > 0):
+        raise ValueError(f"strides must be > 0, got {strides!r}")
+    ctx = MapContext.build(params, model, omega, control, rtol, atol)
+    m = ctx.model
+    x0 = m.initial_state(params, omega, ctx.p) if state is None else np.asarray(state, float)
+    if x0.shape != (m.section_dim,):
+        raise ValueError(f"state must have shape ({m.section_dim},), got {x0.shape}")
+    t1 = strides * ctx.period
+    big = 10**9
+    out = ctx.flow(x0, t1=t1, record=True, max_touchdowns=big if not stop_on_early_touchdown
+                   else 2 * int(np.ceil(strides)) + 1)
+    status = int(out[4])
+    rt, ry, rph, rpsi, nrec = out[8], out[9], out[10], out[11], int(out[12])
+    if nrec >= len(rt):
+        status = status or st.MAX_STEPS
+    ev_t, ev_kind, n_ev = out[13], out[14], int(out[15])
+    t = rt[:nrec].copy()
+    y = ry[:nrec].copy()
+    ph = rph[:nrec].copy()
+    psi = rpsi[:nrec].copy()
+    n = nrec
+    # world frame: stance foot at X, canonical x mirrored by sign s at each switch
+    X = -params.rho
+    sgn = 1.0
+    leg = 0
+    names = ("stance_foot", "stance_hip", "swing_hip", "torso", "swing_foot")
+    points = m.points
+    if points is None and "points" in m.extra:  # models that draw from (y, p) only
+        def points(yy, phase, p, _f=m.extra["points"]):
+            c = dict(_f(yy, p))
+            c.setdefault("stance_foot", (0.0, 0.0))
+            return c
+    pts = {k: np.zeros((n, 2)) for k in names}
+    forces = np.zeros((n, 2))
+    stance = np.zeros(n, dtype=int)
+    for i in range(n):
+        if i > 0 and psi[i] != psi[i - 1]:
+            # stance switch recorded at the same instant: the leading foot is the new stance foot
+            fx = points(y[i - 1], ph[i - 1], ctx.p)["swing_foot"][0]
+            X = X + sgn * fx
+            sgn = -sgn
+            leg = 1 - leg
+        c = points(y[i], ph[i], ctx.p)
+        for k in names:
+            px, py = c[k]
+            pts[k][i] = (X + sgn * px, py)
+        forces[i] = m.forces(ph[i], t[i], y[i], psi[i], ctx.p) if m.forces else (np.nan, np.nan)
+        stance[i] = leg
+    kinds = {1: "touchdown", 2: "liftoff", 0: "event"}
+    events = [(float(ev_t[i]), kinds.get(int(ev_kind[i]), st.SHORT.get(-int(ev_kind[i]), "?")))
+              for i in range(min(n_ev, 512))]
+    return Trajectory(model=m.name, params=params, omega=ctx.omega, t=t, phase=ph,
+                      stance=stance, y=y, state_names=m.state_names, points=pts,
+                      forces=forces, events=events, status=status)
+
+
+__all__ = ["simulate", "Trajectory", "MAX_STEPS"]
+
+
+def simulate_orbit(orbit, strides: float = 3, **kw) -> Trajectory:
+    """Simulate ``strides`` strides from the section state of ``orbit`` (an
+    :class:`frontal.analysis.orbits.OrbitResult`), with its model, frequency and control."""
+    return simulate(orbit.params, orbit.model, orbit.omega, state=orbit.state,
+                    strides=strides, control=orbit.control, **kw)

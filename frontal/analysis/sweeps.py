@@ -1,0 +1,488 @@
+"""Parameter sweeps on many cores or a cluster, with progress and resumable checkpoints.
+
+:func:`map_points` is the generic layer: it applies a picklable function to
+many items on any :class:`concurrent.futures.Executor` (a local process pool by
+default, ``dask.distributed.Client(...).get_executor()`` for a cluster, or
+``"serial"``), in batches so that per-task overhead stays small, and keeps
+only the returned rows (small dicts). :func:`sweep` is a thin layer on it
+that runs :func:`frontal.analysis.search.min_stride_frequency` for each
+:class:`~frontal.dynamics.params.ModelParams`.
+
+Checkpoints
+-----------
+With ``checkpoint=path`` every finished row is recorded under its item's key.
+The file is rewritten atomically (a temporary file in the same directory,
+flushed and fsynced, then :func:`os.replace`), so a crash or an interrupt at
+any moment leaves either the old or the new complete file, never a half
+written one. Rewrites are throttled to one per ``checkpoint_interval``
+seconds (and one at the end, also on an interrupt or an error), so a long
+sweep does not spend its time rewriting the file. A rerun with the same
+checkpoint skips every point already in it.
+
+Failures
+--------
+An exception raised by the function for one item is caught in the worker and
+recorded as that item's row (``ok = False``, ``error`` = the exception,
+``reason`` = ``"error: ..."``); it is deterministic, so it is checkpointed. A
+failure of the worker itself (a killed process, a lost cluster worker) is
+recorded for the items of that batch too, but not checkpointed, so a rerun
+tries them again.
+"""
+from __future__ import annotations
+
+import concurrent.futures as cf
+import contextlib
+import functools
+import math
+import os
+import pickle
+import tempfile
+import time
+import traceback
+from collections.abc import Mapping
+from pathlib import Path
+
+import pandas as pd
+
+CHECKPOINT_VERSION = 1
+
+
+class SerialExecutor(cf.Executor):
+    """An executor that runs each task at once in the calling process (debugging, profiling).
+
+    An exception goes into the returned future; ``KeyboardInterrupt`` and
+    ``SystemExit`` propagate at once, so Ctrl-C stops a serial sweep.
+    """
+
+    _max_workers = 1
+
+    def submit(self, fn, /, *args, **kwargs):
+        f = cf.Future()
+        try:
+            f.set_result(fn(*args, **kwargs))
+        except Exception as exc:  # noqa: BLE001 - handed to the caller via the future
+            f.set_exception(exc)
+        return f
+
+
+# ---------------------------------------------------------------------------
+# checkpoint file
+# ---------------------------------------------------------------------------
+def atomic_write_pickle(path, obj) -> None:
+    """Write ``obj`` to ``path`` so that the file is always complete (temp file + os.replace)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            pickle.dump(obj, fh, protocol=pickle.HIGHEST_PROTOCOL)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def load_checkpoint(path) -> tuple[dict, dict]:
+    """``(meta, rows)`` stored in checkpoint ``path``; empty if there is no file yet.
+
+    ``rows`` maps each finished item's key to its row.
+    """
+    path = Path(path)
+    if not path.exists():
+        return {}, {}
+    try:
+        with open(path, "rb") as fh:
+            data = pickle.load(fh)
+    except Exception as exc:  # noqa: BLE001 - any unpickling failure means a damaged file
+        raise ValueError(f"checkpoint {path} is damaged and cannot be read "
+                         f"({type(exc).__name__}: {exc}); delete it to start afresh") from None
+    if not isinstance(data, dict) or data.get("version") != CHECKPOINT_VERSION \
+            or not isinstance(data.get("rows"), dict) or not isinstance(data.get("meta", {}), dict):
+        raise ValueError(f"checkpoint {path} is not a frontal.analysis.sweeps checkpoint "
+                         f"(version {CHECKPOINT_VERSION}); delete it or use another file")
+    return data.get("meta", {}), data["rows"]
+
+
+class _Checkpoint:
+    def __init__(self, path, meta, interval):
+        self.path = None if path is None else Path(path)
+        self.meta = dict(meta or {})
+        self.interval = float(interval)
+        self.rows = {}
+        self.dirty = False
+        self.last = time.monotonic()
+        self.writes = 0
+        if self.path is not None:
+            old_meta, rows = load_checkpoint(self.path)
+            if rows and old_meta != self.meta:
+                raise ValueError(
+                    f"checkpoint {self.path} was made with different settings:\n"
+                    f"  stored {old_meta!r}\n  now    {self.meta!r}\n"
+                    "use another checkpoint file or delete this one")
+            self.rows = rows
+
+    def add(self, key, row):
+        self.rows[key] = row
+        self.dirty = True
+
+    def maybe_flush(self):
+        if time.monotonic() - self.last >= self.interval:
+            self.flush()
+
+    def flush(self):
+        if self.path is None or not self.dirty:
+            return
+        atomic_write_pickle(self.path, {"version": CHECKPOINT_VERSION, "meta": self.meta,
+                                        "rows": self.rows})
+        self.dirty = False
+        self.last = time.monotonic()
+        self.writes += 1
+
+
+# ---------------------------------------------------------------------------
+# workers
+# ---------------------------------------------------------------------------
+def _error_row(exc: BaseException, where: str) -> dict:
+    return {"ok": False, "reason": f"{where}: {type(exc).__name__}: {exc}",
+            "error": "".join(traceback.format_exception_only(type(exc), exc)).strip()}
+
+
+def _run_batch(func, batch):
+    """Run ``func`` on each ``(index, item)``; an exception becomes that item's error row."""
+    out = []
+    for i, item in batch:
+        t0 = time.perf_counter()
+        try:
+            row = func(item)
+            if not isinstance(row, Mapping):
+                raise TypeError(f"the function must return a dict row, got {type(row).__name__}")
+            row = dict(row)
+            row.setdefault("ok", True)
+        except Exception as exc:  # noqa: BLE001 - recorded, never raised
+            row = _error_row(exc, "error")
+        row["time_s"] = time.perf_counter() - t0
+        out.append((i, row))
+    return out
+
+
+def _die_with_parent(parent_pid: int) -> None:
+    """Process-pool initializer: end this worker when the parent process goes away.
+
+    On Linux the kernel sends SIGTERM at the parent's death (``PR_SET_PDEATHSIG``);
+    elsewhere, and as a fallback, a daemon thread polls the parent's pid.
+    """
+    import signal
+    import threading
+
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signal.SIGTERM), 0, 0, 0)  # PR_SET_PDEATHSIG
+    except Exception:  # noqa: BLE001 - not Linux: the thread below does it
+        pass
+    if os.getppid() != parent_pid:  # the parent died before prctl took effect
+        os._exit(1)
+
+    def watch():
+        while True:
+            time.sleep(1.0)
+            if os.getppid() != parent_pid:
+                os._exit(1)
+
+    threading.Thread(target=watch, daemon=True, name="frontal-parent-watch").start()
+
+
+def process_pool(max_workers=None) -> cf.ProcessPoolExecutor:
+    """A process pool whose workers end when this process ends (even on SIGKILL)."""
+    return cf.ProcessPoolExecutor(max_workers=max_workers or os.cpu_count() or 1,
+                                  initializer=_die_with_parent, initargs=(os.getpid(),))
+
+
+def _n_workers(executor) -> int:
+    for attr in ("_max_workers", "max_workers"):
+        n = getattr(executor, attr, None)
+        if isinstance(n, int) and n > 0:
+            return n
+    client = getattr(executor, "_client", None)  # dask ClientExecutor
+    if client is not None:
+        try:
+            return max(1, sum(client.nthreads().values()))
+        except Exception:  # noqa: BLE001
+            pass
+    return os.cpu_count() or 1
+
+
+def _default_key(item):
+    return repr(item)
+
+
+def map_points(func, items, executor=None, progress=True, checkpoint=None, key=None,
+               batch_size=None, meta=None, checkpoint_interval=5.0, desc=None,
+               max_pending=None) -> pd.DataFrame:
+    """Apply ``func`` to every item in parallel, one row per item.
+
+    Parameters
+    ----------
+    func : callable
+        ``func(item) -> dict``, picklable (a module-level function or a
+        :func:`functools.partial` of one) when the executor uses processes.
+    items : iterable
+        The points. Items with equal keys are computed once.
+    executor : concurrent.futures.Executor or "serial", optional
+        Default: a :class:`~concurrent.futures.ProcessPoolExecutor` with
+        ``os.cpu_count()`` workers, created and shut down here. A
+        ``dask.distributed`` cluster: ``Client(...).get_executor()``.
+        A given executor is left running.
+    progress : bool
+        Show a tqdm bar (points done, rate, time left).
+    checkpoint : path, optional
+        Resumable checkpoint file (see the module docstring).
+    key : callable, optional
+        ``key(item) -> hashable`` naming an item in the checkpoint; default
+        ``repr(item)``.
+    batch_size : int, optional
+        Items per task; default about 1/4 of an even share per worker, at
+        most 16, so per-task overhead is small while the load still balances.
+    meta : dict, optional
+        Settings stored with the checkpoint; resuming with different ``meta``
+        raises ``ValueError`` (so a checkpoint is never mixed across settings).
+    checkpoint_interval : float
+        Minimum seconds between checkpoint rewrites (0: after every batch).
+    desc : str, optional
+        Progress-bar label.
+    max_pending : int, optional
+        Batches in flight at once (default 4 per worker), which bounds memory.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per item, in the order of ``items``, with the columns of the
+        returned dicts plus ``ok`` (False for a failure), ``reason``/``error``
+        for failures and ``time_s`` (seconds spent on the item).
+    """
+    from tqdm.auto import tqdm
+
+    from ..dynamics import validation
+
+    if not callable(func):
+        raise ValueError(f"func must be callable, got {func!r}")
+    opts = validation.sweep_options(batch_size=batch_size, checkpoint_interval=checkpoint_interval,
+                                    max_pending=max_pending, progress=progress)
+    batch_size, max_pending = opts["batch_size"], opts["max_pending"]
+    checkpoint_interval = opts["checkpoint_interval"]
+    if executor is not None and executor != "serial" and not hasattr(executor, "submit"):
+        raise ValueError(f"executor must be None, 'serial' or a concurrent.futures.Executor, "
+                         f"got {executor!r}")
+    try:
+        items = list(items)
+    except TypeError:
+        raise ValueError(f"items must be an iterable of points, got {items!r}") from None
+    key = key or _default_key
+    keys = [key(it) for it in items]
+    ckpt = _Checkpoint(checkpoint, meta, checkpoint_interval)
+    results = {}  # key -> row, this run
+    todo = []
+    seen = set()
+    for i, (k, it) in enumerate(zip(keys, items)):
+        if k in ckpt.rows or k in seen:
+            continue
+        seen.add(k)
+        todo.append((i, it))
+    n_total = len(set(keys))
+    own = executor is None
+    if executor == "serial":
+        executor = SerialExecutor()
+    elif own and todo:
+        executor = process_pool()
+    workers = _n_workers(executor) if todo else 1
+    if batch_size is None:
+        batch_size = max(1, min(16, math.ceil(len(todo) / (4 * workers))))
+    batches = [todo[j:j + batch_size] for j in range(0, len(todo), batch_size)]
+    if isinstance(executor, SerialExecutor):
+        max_pending = 1  # run and record one batch at a time
+    max_pending = max_pending or 4 * workers
+    bar = tqdm(total=n_total, initial=n_total - len(todo), disable=not progress,
+               desc=desc, unit="pt", smoothing=0.1, dynamic_ncols=True)
+    pending = {}
+    nxt = 0
+    try:
+        while nxt < len(batches) or pending:
+            while nxt < len(batches) and len(pending) < max_pending:
+                batch = batches[nxt]
+                nxt += 1
+                try:
+                    fut = executor.submit(_run_batch, func, batch)
+                except Exception as exc:  # noqa: BLE001 - e.g. a broken process pool
+                    for i, _ in batch:
+                        results[keys[i]] = _error_row(exc, "worker failure")
+                    bar.update(len(batch))
+                    continue
+                pending[fut] = batch
+            if not pending:
+                continue
+            done, _ = cf.wait(list(pending), return_when=cf.FIRST_COMPLETED)
+            for fut in done:
+                batch = pending.pop(fut)
+                try:
+                    out = fut.result()
+                    for i, row in out:
+                        results[keys[i]] = row
+                        ckpt.add(keys[i], row)
+                except Exception as exc:  # noqa: BLE001 - worker lost: record, don't checkpoint
+                    for i, _ in batch:
+                        results[keys[i]] = _error_row(exc, "worker failure")
+                bar.update(len(batch))
+            ckpt.maybe_flush()
+    except BaseException:
+        for fut in pending:
+            fut.cancel()
+        raise
+    finally:
+        bar.close()
+        ckpt.flush()
+        if own and isinstance(executor, cf.Executor):
+            executor.shutdown(wait=True, cancel_futures=True)
+    rows = []
+    for k in keys:
+        row = results.get(k)
+        if row is None:
+            row = ckpt.rows[k]
+        rows.append(row)
+    return pd.DataFrame.from_records(rows)
+
+
+# ---------------------------------------------------------------------------
+# minimum stride frequency sweep
+# ---------------------------------------------------------------------------
+SEARCH_KEYS = ("control", "omega_max", "omega_min", "step", "resolution", "rtol", "atol")
+"""Keyword arguments of :func:`sweep` passed on to the search."""
+
+
+def _check_search_kwargs(model, kwargs):
+    """Options shared by every point are checked once, before any point runs."""
+    from ..dynamics import validation
+    from ..dynamics.params import BENCHMARK
+
+    unknown = set(kwargs) - set(SEARCH_KEYS)
+    if unknown:
+        known = SEARCH_KEYS + ("batch_size", "checkpoint_interval", "desc", "max_pending")
+        raise ValueError(f"unknown sweep option(s) {sorted(unknown)}; known: {', '.join(known)}")
+    validation.model(model).default_gains(BENCHMARK, kwargs.get("control"))
+    if kwargs.get("rtol") is not None:
+        validation.number("rtol", kwargs["rtol"], validation.MIN_RTOL, 1, hi_open=True)
+    if kwargs.get("atol") is not None:
+        validation.number("atol", kwargs["atol"], 0, 1, lo_open=True, hi_open=True)
+    if kwargs.get("omega_max") is not None:  # otherwise it depends on the point
+        validation.search_options(omega_max=kwargs["omega_max"], omega_min=kwargs.get("omega_min"),
+                                  step=kwargs.get("step"), resolution=kwargs.get("resolution", 0.01))
+    else:
+        validation.number("resolution", kwargs.get("resolution", 0.01), 0, None, lo_open=True)
+        if kwargs.get("step") is not None:
+            validation.number("step", kwargs["step"], 0, None, lo_open=True)
+
+
+def _as_params(point):
+    from ..dynamics.params import ModelParams
+
+    if isinstance(point, ModelParams):
+        return point
+    if isinstance(point, Mapping):
+        return ModelParams.from_dict(dict(point))
+    raise TypeError(f"a sweep point must be ModelParams or a dict, got {type(point).__name__}")
+
+
+def _point_fields(point) -> dict:
+    from ..dynamics.params import ModelParams
+
+    if isinstance(point, Mapping):
+        return dict(point)
+    if isinstance(point, ModelParams):
+        return point.to_dict()
+    return {"point": repr(point)}  # not a point at all: kept for its error row
+
+
+def min_frequency_row(point, model="fixed_hip", kwargs=None) -> dict:
+    """One sweep row: the parameters' fields and ``min_stride_frequency(...).to_dict()``.
+
+    Parameters
+    ----------
+    point : ModelParams or dict
+        Parameters (a dict is validated by :meth:`ModelParams.from_dict`).
+    model : str
+    kwargs : dict, optional
+        Passed to :func:`frontal.analysis.search.min_stride_frequency`.
+    """
+    from .search import min_stride_frequency
+
+    row = _point_fields(point)
+    try:
+        res = min_stride_frequency(_as_params(point), model, **(kwargs or {}))
+    except Exception as exc:  # noqa: BLE001 - keep the parameters in the error row
+        row.update({"model": model, "omega_min": math.nan, "found": False})
+        row.update(_error_row(exc, "error"))
+        return row
+    row.update(res.to_dict())
+    row["ok"] = True
+    return row
+
+
+def _params_key(point):
+    """Key of a sweep point: all ModelParams fields (defaults filled in) when valid."""
+    try:
+        fields = _as_params(point).to_dict()
+    except Exception:  # noqa: BLE001 - an invalid point is keyed by what was given
+        fields = _point_fields(point)
+    return tuple(sorted((str(k), repr(v)) for k, v in fields.items()))
+
+
+def sweep(params_list, model="fixed_hip", executor=None, progress=True, checkpoint=None,
+          **kwargs) -> pd.DataFrame:
+    """omega_s,min for each parameter set, in parallel.
+
+    Parameters
+    ----------
+    params_list : iterable of ModelParams (or dicts of their fields)
+    model : str
+        ``"fixed_hip"``, ``"fixed_ankle"`` or ``"extended"``.
+    executor, progress, checkpoint
+        See :func:`map_points`. The checkpoint remembers ``model`` and
+        ``kwargs``; resuming with other settings raises ``ValueError``.
+    **kwargs
+        Passed to :func:`frontal.analysis.search.min_stride_frequency` (``control``,
+        ``resolution``, ``omega_max``, ...) and, for the keys
+        ``batch_size``, ``checkpoint_interval``, ``desc`` and ``max_pending``,
+        to :func:`map_points`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per point: the :class:`ModelParams` fields, the fields of
+        :meth:`MinFrequencyResult.to_dict` (``omega_min`` in rad/s, ``found``,
+        ``crossing``, ``reason``, ...), ``ok`` (False when the point raised;
+        ``reason`` then says why) and ``time_s``.
+    """
+    from ..dynamics import validation
+    from ..dynamics.models import Model, canonical_name
+    from ..dynamics.params import ModelParams
+
+    if isinstance(params_list, (ModelParams, Mapping, str, bytes)) or params_list is None:
+        raise ValueError("params_list must be an iterable of ModelParams (or dicts of their "
+                         f"fields), got {params_list!r:.80}")
+    mp_kw = {k: kwargs.pop(k) for k in ("batch_size", "checkpoint_interval", "desc",
+                                         "max_pending") if k in kwargs}
+    model = model.name if isinstance(model, Model) else canonical_name(
+        validation.text("model", model))
+    _check_search_kwargs(model, kwargs)
+    func = functools.partial(min_frequency_row, model=model, kwargs=kwargs)
+    meta = {"task": "min_stride_frequency", "model": model, "kwargs": repr(sorted(kwargs.items()))}
+    mp_kw.setdefault("desc", f"omega_min {model}")
+    return map_points(func, params_list, executor=executor, progress=progress,
+                      checkpoint=checkpoint, key=_params_key, meta=meta, **mp_kw)
+
+
+__all__ = ["map_points", "sweep", "min_frequency_row", "SerialExecutor", "load_checkpoint",
+           "atomic_write_pickle"]

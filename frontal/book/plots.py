@@ -1,0 +1,379 @@
+"""Figures for the book: model geometry, neutral-length profile, sweeps, animation.
+
+Every axis is labelled with its unit. Functions take an ``ax`` (or return a
+figure) and never call ``plt.show``.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..dynamics.gait import neutral_profile
+from ..dynamics.layout import pack
+from ..dynamics.models import get_model
+
+MODEL_LABELS = {"fixed_hip": "fixed hip", "fixed_ankle": "fixed ankle", "extended": "extended"}
+MODEL_COLORS = {"fixed_hip": "C0", "fixed_ankle": "C1", "extended": "C2"}
+OMEGA_LABEL = r"$\omega_{s,\min}$ (rad/s)"
+
+
+def _segments(pts):
+    """Line segments of the stick figure from a dict of named points."""
+    return [
+        ("leg", pts["stance_foot"], pts["stance_hip"]),
+        ("pelvis", pts["stance_hip"], pts["swing_hip"]),
+        ("leg", pts["swing_hip"], pts["swing_foot"]),
+        ("torso", tuple(0.5 * (np.asarray(pts["stance_hip"]) + np.asarray(pts["swing_hip"]))),
+         pts["torso"]),
+    ]
+
+
+def draw_points(ax, pts, color="k", alpha=1.0, annotate=False):
+    """Draw the stick figure given named points (stance_foot, stance_hip, swing_hip, torso, swing_foot)."""
+    artists = []
+    for kind, a, b in _segments(pts):
+        lw = {"leg": 2.0, "pelvis": 3.0, "torso": 1.5}[kind]
+        ls = "-" if kind != "torso" else ":"
+        artists += ax.plot([a[0], b[0]], [a[1], b[1]], ls, color=color, lw=lw, alpha=alpha)
+    tx, ty = pts["torso"]
+    artists += ax.plot([tx], [ty], "o", color=color, ms=12, alpha=alpha)
+    for k in ("stance_hip", "swing_hip"):
+        artists += ax.plot(*pts[k], "o", mfc="white", mec=color, ms=5, alpha=alpha)
+    artists += ax.plot(*pts["stance_foot"], "^", color=color, ms=7, alpha=alpha)
+    if annotate:
+        ax.annotate("torso mass m", pts["torso"], xytext=(8, 8), textcoords="offset points",
+                    fontsize=8)
+        ax.annotate("stance foot", pts["stance_foot"], xytext=(-20, -14),
+                    textcoords="offset points", fontsize=8)
+        ax.annotate("swing foot", pts["swing_foot"], xytext=(4, -14),
+                    textcoords="offset points", fontsize=8)
+    return artists
+
+
+def draw_model(ax, params, model="fixed_hip", state=None, omega=20.0, phase=0,
+               annotate=True, color="k"):
+    """Draw ``model`` at a section ``state`` (default: upright at the static length).
+
+    Positions are in the canonical frame (stance foot at the origin), in m.
+    """
+    m = get_model(model)
+    p = pack(params, omega)
+    y = m.initial_state(params, omega, p) if state is None else np.asarray(state, float)
+    pts = m.points(y, phase, p)
+    draw_points(ax, pts, color=color, annotate=annotate)
+    ax.axhline(0, color="0.5", lw=1)
+    ax.set_aspect("equal")
+    ax.set_xlabel("lateral position x (m)")
+    ax.set_ylabel("height y (m)")
+    ax.set_title(MODEL_LABELS.get(m.name, m.name))
+    return ax
+
+
+def neutral_length_figure(params, period=0.3, strides=2):
+    """Neutral length l_n(t) and its rate for both legs (paper Fig. 2)."""
+    import matplotlib.pyplot as plt
+
+    omega = 2 * np.pi / period
+    t = np.linspace(0, strides * period, 800)
+    fig, axs = plt.subplots(2, 1, sharex=True, figsize=(6.5, 4.2))
+    for off, name, ls in ((0.0, "leg 1", "-"), (0.5, "leg 2", "--")):
+        ln, lnd = neutral_profile(params, omega, t, offset=off)
+        axs[0].plot(t, ln, ls, label=name)
+        axs[1].plot(t, lnd, ls, label=name)
+    axs[0].set_ylabel(r"neutral length $l_n$ (m)")
+    axs[1].set_ylabel(r"$\dot l_n$ (m/s)")
+    axs[1].set_xlabel("time t (s)")
+    axs[0].legend(fontsize=8, loc="lower right")
+    axs[0].set_title(f"T = {period:g} s, $l_0$ = {params.leg_length:g} m, "
+                     f"retraction {params.retraction_depth:.2f} m, {params.profile}")
+    fig.tight_layout()
+    return fig
+
+
+NON_MULTIPLIER_EDGES = ("grazing", "fall", "solver_failure")
+"""``crossing`` values of edges where the branch ends rather than a multiplier crossing."""
+
+
+def sweep_plot(ax, df, x, xlabel, by="curve", y="omega_min", xscale=1.0, prediction=False,
+               ylabel=OMEGA_LABEL, marker="o"):
+    """omega_s,min (or ``y``) against column ``x``, one line per value of ``by``.
+
+    Open markers: the stable band ends because the branch of cycles ends (an
+    event margin reaches zero, a fall or a fold), not by a multiplier leaving
+    the unit circle.
+    """
+    any_lost = False
+    bases = []
+    for label, g in df.groupby(by, sort=False):
+        # "<curve>, w = ... m" variants share their curve's colour, dashed
+        base, _, variant = str(label).partition(", w = ")
+        if base not in bases:
+            bases.append(base)
+        i = bases.index(base)
+        g = g.sort_values(x)
+        ax.plot(g[x] * xscale, g[y], marker + ("--" if variant else "-"), ms=4, color=f"C{i}",
+                label=str(label))
+        if "crossing" in g:
+            lost = g[g.crossing.isin(NON_MULTIPLIER_EDGES)]
+            ax.plot(lost[x] * xscale, lost[y], marker, ms=6, mfc="white", color=f"C{i}")
+            any_lost = any_lost or len(lost) > 0
+        if prediction and not variant:
+            ax.plot(g[x] * xscale, g["omega_pred"], ":", color=f"C{i}", lw=1)
+    if prediction:
+        ax.plot([], [], "k:", lw=1, label=r"paper eq. 5: $\omega_n+\omega_p$")
+    if any_lost:
+        ax.plot([], [], marker, mfc="white", color="k", ms=6,
+                label="edge where the branch ends (no multiplier crossing)")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=6)
+    return ax
+
+
+def model_panels(df, x, xlabel, by="curve", models=("fixed_hip", "fixed_ankle"),
+                 prediction=False, xscale=1.0, figsize=(10, 3.8), sharey=True):
+    """One :func:`sweep_plot` panel per model, side by side (paper Figs. 3, 5, 6)."""
+    import matplotlib.pyplot as plt
+
+    fig, axs = plt.subplots(1, len(models), figsize=figsize, sharey=sharey)
+    axs = np.atleast_1d(axs)
+    for ax, (letter, m) in zip(axs, zip("abcdef", models)):
+        sweep_plot(ax, df[df.model == m], x, xlabel, by=by, prediction=prediction,
+                   xscale=xscale)
+        ax.set_title(f"({letter}) {MODEL_LABELS.get(m, m)}")
+    fig.tight_layout()
+    return fig
+
+
+def animate(traj, frames=40, interval=60, figsize=(10.0, 5.0), dpi=80, zoom=True):
+    """A matplotlib animation of a :class:`frontal.analysis.simulation.Trajectory` stick figure.
+
+    Drawn to true scale (nothing exaggerated). With ``zoom``, a second panel
+    follows the torso with the lateral axis stretched, so the sway of a few
+    centimetres is visible; the torso's path so far is traced in both panels.
+    Returns a ``FuncAnimation``; ``anim.to_jshtml()`` embeds it in a page.
+    """
+    import matplotlib.pyplot as plt
+    from matplotlib.animation import FuncAnimation
+
+    pts = traj.points
+    t = traj.t
+    ts = np.linspace(t[0], t[-1], frames)
+    idx = np.searchsorted(t, ts).clip(0, len(t) - 1)
+    allx = np.concatenate([v[:, 0] for v in pts.values()])
+    ally = np.concatenate([v[:, 1] for v in pts.values()])
+    torso = pts["torso"]
+    if zoom:
+        fig, (ax, az) = plt.subplots(1, 2, figsize=figsize, dpi=dpi,
+                                     gridspec_kw={"width_ratios": [1.3, 1]})
+    else:
+        fig, ax = plt.subplots(figsize=figsize, dpi=dpi)
+        az = None
+    pad = 0.1
+    tx0, tx1 = torso[:, 0].min(), torso[:, 0].max()
+    ty0, ty1 = torso[:, 1].min(), torso[:, 1].max()
+    sx = max(tx1 - tx0, 1e-3)
+    sy = max(ty1 - ty0, 1e-3)
+    name = MODEL_LABELS.get(traj.model, traj.model)
+
+    def frame(j):
+        i = idx[j]
+        ax.cla()
+        draw_points(ax, {k: tuple(v[i]) for k, v in pts.items()})
+        ax.plot(torso[: i + 1, 0], torso[: i + 1, 1], "-", color="C3", lw=1, label="torso path")
+        ax.axhline(0, color="0.5", lw=1)
+        ax.set_xlim(allx.min() - pad, allx.max() + pad)
+        ax.set_ylim(-0.05, ally.max() + pad)
+        ax.set_aspect("equal")
+        ax.set_xlabel("lateral position x (m)")
+        ax.set_ylabel("height y (m)")
+        ax.legend(fontsize=8, loc="lower right")
+        ax.set_title(f"{name}, t = {t[i]:.2f} s (true scale)", fontsize=10)
+        if az is not None:
+            az.cla()
+            az.plot(torso[: i + 1, 0] * 100, torso[: i + 1, 1] * 100, "-", color="C3", lw=1,
+                    label="torso path")
+            az.plot([torso[i, 0] * 100], [torso[i, 1] * 100], "o", color="k", ms=10,
+                    label="torso mass")
+            az.set_xlim(100 * (tx0 - 0.15 * sx), 100 * (tx1 + 0.15 * sx))
+            az.set_ylim(100 * (ty0 - 0.15 * sy), 100 * (ty1 + 0.15 * sy))
+            az.set_xlabel("torso x (cm)")
+            az.set_ylabel("torso y (cm)")
+            az.grid(alpha=0.3)
+            az.legend(fontsize=8, loc="upper right")
+            az.set_title("torso, zoomed (axes not to scale)", fontsize=10)
+        fig.tight_layout()
+        return []
+
+    anim = FuncAnimation(fig, frame, frames=frames, interval=interval, blit=False)
+    plt.close(fig)
+    return anim
+
+
+def multiplier_plot(ax, branches, models=("fixed_hip", "fixed_ankle")):
+    """Largest |multiplier| against stride frequency along each model's branch."""
+    for m in models:
+        b = branches[(branches.model == m) & (branches.status == 0)].sort_values("omega")
+        c = MODEL_COLORS.get(m)
+        ax.plot(b.omega, b.max_multiplier, ".-", color=c, label=MODEL_LABELS.get(m, m))
+        om = branches[branches.model == m].omega_min.iloc[0]
+        if np.isfinite(om):
+            ax.axvline(om, color=c, ls="--", lw=0.8)
+    ax.axhline(1, color="k", lw=0.8)
+    ax.set_xlabel(r"stride frequency $\omega_s$ (rad/s)")
+    ax.set_ylabel(r"largest Floquet multiplier $|\mu|_{\max}$")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return ax
+
+
+def claims_panel(ax, ledger):
+    """The claims C1–C19 as coloured tiles by verdict (the book's first figure, right panel)."""
+    from matplotlib.patches import Patch, Rectangle
+
+    from .claims import BADGE_COLORS, SHORT, VERDICTS
+
+    n = len(ledger)
+    for i, r in enumerate(ledger.itertuples()):
+        y = n - 1 - i
+        bg, fg = BADGE_COLORS.get(r.verdict, ("#9e9e9e", "#ffffff"))
+        ax.add_patch(Rectangle((0, y + 0.08), 1, 0.84, color=bg))
+        ax.text(0.04, y + 0.5, f"{r.id}  {SHORT.get(r.id, '')}", va="center", ha="left",
+                fontsize=8, color=fg)
+    ax.set_xlim(0, 1)
+    ax.set_ylim(0, n)
+    ax.set_xticks([])
+    ax.set_yticks([])
+    for sp in ax.spines.values():
+        sp.set_visible(False)
+    counts = ledger.verdict.value_counts()
+    ax.legend(handles=[Patch(color=BADGE_COLORS[v][0], label=f"{v} ({int(counts.get(v, 0))})")
+                       for v in VERDICTS if counts.get(v, 0)],
+              loc="upper center", bbox_to_anchor=(0.5, 0.0), ncol=2, fontsize=8, frameon=False)
+    ax.set_title("(b) the paper's claims, by verdict", fontsize=10)
+    return ax
+
+
+def at_a_glance(branches, ledger, params, path=None):
+    """The book's first figure: (a) the benchmark's largest multiplier against stride
+    frequency, with our ω_s,min and the paper's eq. 5 prediction; (b) the claims by verdict.
+
+    Saved to ``path`` (PNG, no time stamp in the file) when given.
+    """
+    import matplotlib.pyplot as plt
+
+    from ..analysis.predict import min_stride_frequency as eq5
+
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.8), gridspec_kw={"width_ratios": [1.5, 1]})
+    multiplier_plot(a, branches)
+    pred = float(eq5(params))
+    a.axvline(pred, color="g", ls=":", lw=1.5, label=rf"paper eq. 5: $\omega_n+\omega_p$ = {pred:.2f} rad/s")
+    for m in ("fixed_hip", "fixed_ankle"):
+        om = branches[branches.model == m].omega_min
+        if len(om) and np.isfinite(om.iloc[0]):
+            a.plot([], [], "--", color=MODEL_COLORS[m], lw=0.8,
+                   label=rf"ours, {MODEL_LABELS[m]}: $\omega_{{s,\min}}$ = {om.iloc[0]:.2f} rad/s")
+    a.legend(fontsize=7, loc="center right")
+    lo, hi = a.get_ylim()
+    a.set_ylim(max(lo, 0.0), min(hi, 1.6))
+    a.set_title(f"(a) stability against stride frequency: m = {params.mass:g} kg, "
+                f"k = {params.stiffness / 1e3:g} kN/m,\n$l_0$ = {params.leg_length:g} m, "
+                f"w = {params.hip_width:g} m (stable below the line at 1)", fontsize=10)
+    claims_panel(b, ledger)
+    fig.tight_layout()
+    if path is not None:
+        from pathlib import Path
+
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=110, metadata={"Software": None})
+    return fig
+
+
+def animation_html(anim, alt: str, caption: str | None = None) -> str:
+    """``anim.to_jshtml()`` with alt text on its frame image and an optional caption below."""
+    import html
+
+    page = anim.to_jshtml(default_mode="loop")
+    page = page.replace("<img id=", f'<img alt="{html.escape(alt)}" id=', 1)
+    if caption:
+        page += f'<p class="caption" style="font-size:0.9em">{caption}</p>'
+    return page
+
+
+def edge_margin_figure(df, model="fixed_ankle", margin="stance_force_touchdown", window=2.0,
+                       fig=None, case=None):
+    """Largest |mu| and an event margin against omega near a branch's lower end.
+
+    ``df`` is one model's rows of :func:`frontal.book.studies_edges.edge_margin_study`
+    (accepted orbits). Stable orbits solid, unstable dotted; the named edge is
+    marked. Returns the figure.
+    """
+    import matplotlib.pyplot as plt
+
+    from ..analysis.margins import BY_NAME
+
+    g = df[(df.model == model) & ((df.case == case) if case is not None else True)]
+    g = g.sort_values("omega")
+    edge = float(g.edge_omega.iloc[0])
+    g = g[g.omega <= edge + window]
+    fig = fig or plt.figure(figsize=(8, 3.4))
+    ax1, ax2 = fig.subplots(1, 2, sharex=True)
+    c = MODEL_COLORS.get(model, "C0")
+    st_ = g.stable.astype(bool).to_numpy()
+    mu = g.max_multiplier.to_numpy()
+    ax1.plot(g.omega, np.where(st_, mu, np.nan), "-", color=c, label="stable")
+    ax1.plot(g.omega, np.where(st_, np.nan, mu), ":", color=c, label="unstable")
+    ax1.axhline(1.0, color="k", lw=0.8)
+    ax1.set_ylabel(r"largest $|\mu|$")
+    col = f"margin_{margin}"
+    ax2.plot(g.omega, g[col], ".-", color=c, ms=3)
+    ax2.axhline(0.0, color="k", lw=0.8)
+    spec = BY_NAME.get(margin)
+    ax2.set_ylabel(f"{spec.label if spec else margin} ({spec.unit if spec else ''})",
+                   fontsize=8)
+    kind, event = g.edge_kind.iloc[0], g.edge_event.iloc[0]
+    for ax in (ax1, ax2):
+        ax.axvline(edge, color="C3", ls="--", lw=0.8)
+        ax.set_xlabel(r"stride frequency $\omega_s$ (rad/s)")
+        ax.grid(alpha=0.3)
+    ax1.legend(fontsize=7)
+    what = f"{kind}" + (f" ({event})" if isinstance(event, str) and event else "")
+    fig.suptitle(f"{MODEL_LABELS.get(model, model)}, w = {g.hip_width.iloc[0]:.2f} m: "
+                 f"lower edge {edge:.3f} rad/s, {what}", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def band_figure(df, case, ax=None):
+    """Largest |mu| along one followed branch with its stable bands shaded.
+
+    ``df``: rows of :func:`frontal.book.studies_edges.edge_margin_study`; ``case`` one of its cases.
+    """
+    import matplotlib.pyplot as plt
+
+    g = df[df.case == case].sort_values("omega")
+    ax = ax or plt.gca()
+    c = MODEL_COLORS.get(g.model.iloc[0], "C0")
+    st_ = g.stable.astype(bool).to_numpy()
+    mu = g.max_multiplier.to_numpy()
+    om = g.omega.to_numpy()
+    ax.plot(om, np.where(st_, mu, np.nan), "-", color=c, label="stable")
+    ax.plot(om, np.where(st_, np.nan, mu), ":", color=c, label="unstable")
+    ax.axhline(1.0, color="k", lw=0.8)
+    # shade the runs of stable orbits
+    i = 0
+    while i < len(om):
+        if st_[i]:
+            j = i
+            while j + 1 < len(om) and st_[j + 1]:
+                j += 1
+            ax.axvspan(om[i], om[j], color=c, alpha=0.12, lw=0)
+            i = j + 1
+        else:
+            i += 1
+    ax.set_xlabel(r"stride frequency $\omega_s$ (rad/s)")
+    ax.set_ylabel(r"largest $|\mu|$")
+    ax.set_title(f"{case}: {g.bands.iloc[0]}", fontsize=8)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    return ax
