@@ -17,7 +17,9 @@ $(VENV)/.installed: requirements.txt pyproject.toml
 install: $(VENV)/.installed
 
 book: $(VENV)/.installed
-	$(VENV)/bin/jupyter-book build . --builder html
+	# --all: Sphinx would otherwise skip chapters whose notebook is unchanged although
+	# frontal/ or data/ changed (neither Sphinx nor jupyter-cache sees those)
+	$(VENV)/bin/jupyter-book build --all . --builder html
 
 test: $(VENV)/.installed
 	$(PY) -m pytest -q

@@ -395,7 +395,12 @@ def compact(df: pd.DataFrame | None = None, quick: bool = False, directory=None)
     for r in led.itertuples():
         ch = r.chapter or TESTED_IN.get(r.id, "")
         w, wl = getattr(r, "why", ""), getattr(r, "why_link", "")
-        why = (f'<a href="{e(wl)}">{e(w)}</a>' if w and wl else e(w or ""))
+        why = e(w or "")  # the whole sentence, in the dropdown
+        why_cell = e(short_text(w, 90)) if w else ""  # its first clause, in the table
+        if w and wl:
+            why_cell += f' <a href="{e(wl)}">(evidence)</a>'
+            why += f' <a href="{e(wl)}">(evidence)</a>'
+
         link = (f'<a href="{ch}.html#{anchor(r.id)}">{e(titles.get(ch, ch))}</a>'
                 if ch else "")
         details = (f"<details><summary>{e(SHORT.get(r.id, r.claim))}</summary>"
@@ -406,10 +411,10 @@ def compact(df: pd.DataFrame | None = None, quick: bool = False, directory=None)
                    + (f"<p><b>Why.</b> {why}</p>" if why else "") + "</details>")
         rows.append(f'<tr><td><a href="claims_list.html#{r.id.lower()}">{r.id}</a></td>'
                     f"<td>{badge(r.verdict)}</td><td>{details}</td><td>{e(r.paper)}</td>"
-                    f"<td>{e(short_text(r.ours))}</td><td>{link}</td><td>{why}</td></tr>")
+                    f"<td>{e(short_text(r.ours))}</td><td>{link}</td><td>{why_cell}</td></tr>")
     head = ("<thead><tr><th>id</th><th>verdict</th><th>claim (click for the full text and "
             "the criterion)</th><th>paper</th><th>ours</th><th>tested in</th>"
-            "<th>why (the mechanism, linked to its evidence)</th></tr></thead>")
+            "<th>why (the mechanism; the full sentence in the dropdown)</th></tr></thead>")
     return ('<table class="ledger table" style="font-size:0.85em">' + head + "<tbody>"
             + "".join(rows) + "</tbody></table>")
 
