@@ -77,6 +77,8 @@ def table(rows, headers):
 
 
 def fmt_t(t):
+    if not math.isfinite(t):
+        return "-"
     if t < 1e-3:
         return f"{t * 1e6:.0f} us"
     if t < 1:

@@ -45,6 +45,8 @@ from frontal.analysis.orbits import MapContext  # noqa: E402
 from frontal.analysis.reference import ReferenceMap, reference_min_stride_frequency  # noqa: E402
 from frontal.analysis.search import min_stride_frequency  # noqa: E402
 
+from bench_core import fmt_t  # noqa: E402  (benchmarks/ is the script's directory)
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 OMEGA = 20.0
 
@@ -74,18 +76,6 @@ def best_cpu(fn, repeat):
         out = fn()
         best = min(best, time.process_time() - c0)
     return best, out
-
-
-def fmt_t(t):
-    if not math.isfinite(t):
-        return "-"
-    if t < 1e-3:
-        return f"{t * 1e6:.0f} us"
-    if t < 1:
-        return f"{t * 1e3:.1f} ms"
-    if t < 600:
-        return f"{t:.2f} s"
-    return f"{t / 60:.1f} min"
 
 
 def count_solves(fn):
