@@ -692,15 +692,14 @@ def linear_min_stride_frequency(params: ModelParams, model="fixed_hip", omega_ma
     gait warm-started from the previous one; every change of stability is
     bisected to ``resolution`` rad/s. ``ablate`` as for :func:`linear_multipliers`.
     """
-    from .search import default_omega_max
+    from ..dynamics import validation
 
-    if resolution <= 0 or not math.isfinite(resolution):
-        raise ValueError(f"resolution must be > 0 rad/s, got {resolution!r}")
-    omega_max = default_omega_max(params) if omega_max is None else float(omega_max)
-    omega_min = 0.2 * omega_max if omega_min is None else float(omega_min)
-    if not (0 < omega_min < omega_max):
-        raise ValueError(f"need 0 < omega_min < omega_max, got {omega_min!r}, {omega_max!r}")
-    step = omega_max / 60 if step is None else float(step)
+    # the same scan options, defaults and checks as the nonlinear search
+    opts = validation.search_options(
+        omega_max=validation.default_omega_max(params) if omega_max is None else omega_max,
+        omega_min=omega_min, step=step, resolution=resolution)
+    omega_max, omega_min, step, resolution = (opts[k] for k in ("omega_max", "omega_min",
+                                                                "step", "resolution"))
     rows = []
 
     def solve(om, guess):

@@ -649,18 +649,14 @@ def min_stride_frequency(params: ModelParams, model="fixed_hip", control=None,
     -------
     MinFrequencyResult
     """
-    validation.check_search(params, model, control=control, omega_max=omega_max,
-                            omega_min=omega_min, step=step, resolution=resolution, rtol=rtol,
-                            atol=atol, rule=rule, step_min=step_min, max_points=max_points)
+    opts = validation.check_search(params, model, control=control, omega_max=omega_max,
+                                   omega_min=omega_min, step=step, resolution=resolution,
+                                   rtol=rtol, atol=atol, rule=rule, step_min=step_min,
+                                   max_points=max_points)
     model = get_model(model)
-    if not (isinstance(resolution, (int, float)) and math.isfinite(resolution)
-            and resolution > 0):
-        raise ValueError(f"resolution must be > 0 rad/s, got {resolution!r}")
-    omega_max = default_omega_max(params) if omega_max is None else float(omega_max)
-    omega_min = 0.2 * omega_max if omega_min is None else float(omega_min)
-    if not (0 < omega_min < omega_max):
-        raise ValueError(f"need 0 < omega_min < omega_max, got {omega_min!r}, {omega_max!r}")
-    step = omega_max / 60 if step is None else float(step)
+    # validated, with the defaults filled in (omega_max, 0.2 omega_max, omega_max / 60)
+    omega_max, omega_min, step, resolution = (opts[k] for k in ("omega_max", "omega_min",
+                                                                "step", "resolution"))
     step_min = min(resolution / 8, step) if step_min is None else float(step_min)
     settings = ContinuationSettings(omega_max=omega_max, omega_min=omega_min, step=step,
                                     step_min=step_min, resolution=float(resolution), rule=rule,
