@@ -268,6 +268,20 @@ def integrate(rhs, guards, reset, y0, phase0, psi0, p, t0, t1, rtol, atol,
             n_rec, ev_t, ev_kind, n_ev)
 
 
+
+@njit  # not cached: numba cannot cache functions taking functions (see below)
+def guards_along(guards, rec_t, rec_y, rec_phase, rec_psi, n_rec, p):
+    """The guards at the first ``n_rec`` recorded points of a run, an ``(n_rec, 4)`` array.
+
+    ``rec_*`` and ``n_rec`` are the record :func:`integrate` returns; row ``i``
+    holds the guard values at recorded point ``i`` (its phase, time, state and
+    clock offset), exactly as the engine evaluates them.
+    """
+    G = np.empty((n_rec, MAX_GUARDS))
+    for i in range(n_rec):
+        guards(rec_phase[i], rec_t[i], rec_y[i], rec_psi[i], p, G[i])
+    return G
+
 # ---------------------------------------------------------------------------
 # Specialisation. numba cannot cache a function that takes other compiled
 # functions as arguments, so ``integrate`` above would be recompiled in every
@@ -293,7 +307,7 @@ def _bind(src: str, calls: dict, name: str | None = None) -> str:
 
 
 def specialised_source(model_module: str) -> str:
-    """Source of ``integrate`` (and its variational twin) bound to a model module."""
+    """Source of ``integrate`` (its variational twin and ``guards_along``) bound to a model module."""
     import inspect
 
     from . import variational as var
@@ -318,6 +332,8 @@ def specialised_source(model_module: str) -> str:
               name="integrate_variational").replace(
                   "nerr = n  # components under error control", "nerr = _dim(n)"),
     ]
+    # the guards along a recorded run (event margins)
+    chunks.append(_bind(inspect.getsource(guards_along), plain))
     return "\n\n".join(chunks)
 
 

@@ -41,7 +41,8 @@ def get_model(name) -> Model:
     if model.integrate is None and key in _SPECIALISED:
         eng = importlib.import_module(_SPECIALISED[key], __name__)
         model = dataclasses.replace(model, integrate=eng.integrate,
-                                    integrate_variational=eng.integrate_variational)
+                                    integrate_variational=eng.integrate_variational,
+                                    guards_along=eng.guards_along)
     _CACHE[key] = model
     return model
 

@@ -519,3 +519,17 @@ def integrate_variational(y0, phase0, psi0, p, t0, t1, rtol, atol,
         h *= fac
     return (y, t, phase, psi, status, n_td, n_sw, nfev, rec_t, rec_y, rec_phase, rec_psi,
             n_rec, ev_t, ev_kind, n_ev)
+
+
+@njit(cache=True)
+def guards_along(rec_t, rec_y, rec_phase, rec_psi, n_rec, p):
+    """The guards at the first ``n_rec`` recorded points of a run, an ``(n_rec, 4)`` array.
+
+    ``rec_*`` and ``n_rec`` are the record :func:`integrate` returns; row ``i``
+    holds the guard values at recorded point ``i`` (its phase, time, state and
+    clock offset), exactly as the engine evaluates them.
+    """
+    G = np.empty((n_rec, MAX_GUARDS))
+    for i in range(n_rec):
+        _guards(rec_phase[i], rec_t[i], rec_y[i], rec_psi[i], p, G[i])
+    return G

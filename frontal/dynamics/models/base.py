@@ -53,6 +53,10 @@ class Model:
     integrate_variational : callable or None
         The same integrator on the state augmented with its sensitivity
         matrix (:mod:`frontal.dynamics.variational`), for exact Poincare Jacobians.
+    guards_along : callable or None
+        :func:`frontal.dynamics.engine.guards_along` specialised to this model's
+        ``guards``: the guards at every point of a recorded run (event margins);
+        when ``None`` the generic one is called with ``guards``.
     check : callable or None
         ``check(params)`` raises ``ValueError`` for parameters the model
         cannot represent (called when a map is built).
@@ -73,6 +77,7 @@ class Model:
     forces: Callable | None = None
     integrate: Callable | None = None
     integrate_variational: Callable | None = None
+    guards_along: Callable | None = None
     check: Callable | None = None
     tilt_name: str = "theta"
     description: str = ""

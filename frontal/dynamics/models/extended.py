@@ -714,7 +714,8 @@ def locked_model():
 
     m = _specialised()
     return dataclasses.replace(MODEL_LOCKED, integrate=m.integrate,
-                               integrate_variational=m.integrate_variational)
+                               integrate_variational=m.integrate_variational,
+                               guards_along=m.guards_along)
 
 
 def _solve_at(params, omega, p, guess, settle_first=0):

@@ -46,6 +46,7 @@ MODEL = Model(
     initial_state=rigid.initial_state, kinematics=rigid.kinematics, default_gains=_gains,
     points=rigid.points, forces=rigid.forces, integrate=_engine_rigid.integrate,
     integrate_variational=_engine_rigid.integrate_variational,
+    guards_along=_engine_rigid.guards_along,
     energy=lambda y, p: rigid.energy(y[0], y[1], y[2], y[3], p), tilt_name="theta_h",
     description="fixed ankle: stance leg vertical, pelvis rotates about the stance hip",
     check=_check,

@@ -26,6 +26,7 @@ MODEL = Model(
     initial_state=rigid.initial_state, kinematics=rigid.kinematics, default_gains=_gains,
     points=rigid.points, forces=rigid.forces, integrate=_engine_rigid.integrate,
     integrate_variational=_engine_rigid.integrate_variational,
+    guards_along=_engine_rigid.guards_along,
     energy=lambda y, p: rigid.energy(y[0], y[1], y[2], y[3], p), tilt_name="theta_a",
     description="fixed hip: stance leg, pelvis and torso one rigid body on the stance ankle",
 )
