@@ -149,6 +149,145 @@ def test_margins_shrink_towards_the_grazing_edge(ankle_edge):
     assert f[0] < 0.05 * f[-1]  # vanishing towards the edge from well above it
 
 
+
+def _margins_reference(ctx, x) -> dict:
+    """The margins as :func:`frontal.analysis.margins.compute` took them before its compiled
+    guard pass: one Python call of the model's guards per recorded step."""
+    from frontal.analysis import margins as mg
+
+    m = ctx.model
+    x = np.asarray(x, dtype=float)
+    out = ctx.flow(x, record=True, max_steps=mg.RECORD_STEPS)
+    if out[4] == st.MAX_STEPS:
+        out = ctx.flow(x, record=True)
+    status, n_td, n_sw = out[4], out[5], out[6]
+    rec_t, rec_y, rec_ph, rec_psi, n_rec = out[8], out[9], out[10], out[11], out[12]
+    if status != 0 or n_td != 1 or n_sw != 1 or out[2] != 0:
+        return {}
+    t, ph, psi, ys, p = rec_t[:n_rec], rec_ph[:n_rec], rec_psi[:n_rec], rec_y[:n_rec], ctx.p
+    g = np.zeros(4)
+
+    def guard(i):
+        m.guards(int(ph[i]), float(t[i]), ys[i], float(psi[i]), p, g)
+        return g.copy()
+
+    def dip(v):
+        mins = [v[k] for k in range(1, len(v) - 1) if v[k - 1] > v[k] <= v[k + 1]]
+        return float(min(mins)) if mins else float("nan")
+
+    i_td = next(i for i in range(1, n_rec) if ph[i - 1] == 0 and ph[i] == 1)
+    i_lo = next(i for i in range(i_td + 1, n_rec) if ph[i - 1] == 1 and ph[i] == 0)
+    ss = [i for i in range(n_rec) if ph[i] == 0]
+    ds = list(range(i_td, i_lo))
+    gs_ss = [guard(i) for i in ss]
+    gs_ds = [guard(i) for i in ds]
+    g_pre, g_post = guard(i_td - 1), guard(i_td)
+    f_ss = [gv[1] for i, gv in zip(ss, gs_ss) if i < i_td or i > i_lo]
+    tilt = [gv[2] for gv in gs_ss] + [gv[2] for gv in gs_ds]
+    g0 = np.zeros(4)
+    m.guards(0, 0.0, x, ctx.psi0, p, g0)
+    t_lo, span = float(t[i_lo]), float(0.5 * ctx.period - t[i_lo])
+    lift = []
+    if m.integrate is not None and span > 0:
+        dt = mg.LIFT_FRACTION * span
+        g_lo = guard(i_lo)[0]
+        o = m.integrate(ys[i_lo].copy(), 0, float(psi[i_lo]), p, t_lo, t_lo + dt, ctx.rtol,
+                        ctx.atol, 1, False, mg.RECORD_STEPS)
+        if o[4] == 0 and o[2] == 0:
+            m.guards(0, t_lo + dt, o[0], float(o[3]), p, g)
+            lift = [(g[0] - g_lo) / dt ** 3]
+    vals = {
+        "trailing_force_dip": dip([gv[0] for gv in gs_ds]),
+        "swing_dip": dip([gv[0] for i, gv in zip(ss, gs_ss) if i < i_td]),
+        "stance_force_touchdown": g_pre[1],
+        "stance_force_min": min(f_ss) if f_ss else g_pre[1],
+        "leading_force_touchdown": g_post[1],
+        "leading_force_min": min(gv[1] for gv in gs_ds) if gs_ds else g_post[1],
+        "double_support_time": float(t[i_lo] - t[i_td]),
+        "liftoff_before_section": float(0.5 * ctx.period - t[i_lo]),
+        "swing_clearance": float(g0[0]),
+        "swing_lift": float(min(lift)) if lift else float("nan"),
+        "tilt_margin": float(min(tilt)),
+    }
+    return {k: float(v) for k, v in vals.items() if math.isfinite(float(v))}
+
+
+@pytest.mark.parametrize("model", ["fixed_hip", "fixed_ankle", "extended"])
+def test_compiled_margins_equal_the_per_step_computation(model, ankle_edge):
+    """The one-pass compiled guard evaluation gives every margin of the per-step loop."""
+    import dataclasses
+
+    from frontal.analysis import margins as mg
+
+    cases, guess = [], None
+    for om in (18.0, 20.0, 22.5, 25.0):
+        r = periodic_orbit(BENCHMARK, model, om, guess=guess, multipliers=False,
+                           describe_orbit=False, margins=False)
+        if r.exists:
+            cases.append((BENCHMARK, om, r.state))
+            guess = r.state
+    if model == "fixed_ankle":  # near its grazing edge (almost no stance force at touchdown)
+        cases.append((WIDE, ankle_edge.orbit.omega, ankle_edge.orbit.state))
+    if model == "extended":  # near a band end where the trailing force dips in double support
+        from frontal.book.studies_extended import PARAM_SETS
+
+        guess = None
+        for om in (11.62, 12.0):
+            r = periodic_orbit(PARAM_SETS["heavy_soft"], model, om, guess=guess,
+                               multipliers=False, describe_orbit=False, margins=False)
+            assert r.exists
+            cases.append((PARAM_SETS["heavy_soft"], om, r.state))
+            guess = r.state
+    assert len(cases) >= 3
+    seen = set()
+    for params, om, x in cases:
+        ctx = MapContext.build(params, model, om)
+        ref = _margins_reference(ctx, x)
+        got = mg.compute(ctx, x).values_dict()
+        assert len(ref) >= 9 and got.keys() == ref.keys()
+        seen.update(ref)
+        for k, v in ref.items():
+            assert got[k] == pytest.approx(v, rel=1e-12, abs=0.0), (om, k)
+    if model == "extended":
+        assert "trailing_force_dip" in seen  # the dip's path is exercised too
+    if model == "fixed_hip":  # a model without a specialised guards_along: generic pass
+        ctx = MapContext.build(BENCHMARK, model, cases[0][1])
+        ctx.model = dataclasses.replace(ctx.model, guards_along=None)
+        got = mg.compute(ctx, cases[0][2]).values_dict()
+        assert got == pytest.approx(_margins_reference(ctx, cases[0][2]), rel=1e-12, abs=0.0)
+
+
+def test_margin_reductions_equal_the_python_ones():
+    """The compiled reductions of :mod:`frontal.analysis.margins` on awkward records (short
+    phases, ties, nan anywhere) give what the Python loops gave."""
+    from frontal.analysis import margins as mg
+
+    def dip(v):
+        mins = [v[k] for k in range(1, len(v) - 1) if v[k - 1] > v[k] <= v[k + 1]]
+        return float(min(mins)) if mins else float("nan")
+
+    def same(a, b):
+        return (math.isnan(a) and math.isnan(b)) or a == b
+
+    rng = np.random.default_rng(3)
+    for v in ([], [1.0], [2.0, 1.0], [2.0, 1.0, 3.0], [1.0, 1.0, 1.0], [3.0, 1.0, 1.0, 2.0]):
+        assert same(mg._interior_dip(np.array(v, dtype=float)), dip(v))
+    for _ in range(300):
+        n_ss, n_ds, n_after = rng.integers(1, 6), rng.integers(1, 6), rng.integers(1, 6)
+        ph = np.array([0] * n_ss + [1] * n_ds + [0] * n_after)
+        G = rng.integers(-2, 3, (ph.size, 4)).astype(float)
+        G[rng.random(G.shape) < 0.15] = np.nan
+        i_td, i_lo = n_ss, n_ss + n_ds
+        ss = [i for i in range(ph.size) if ph[i] == 0]
+        f_ss = [G[i, 1] for i in ss if i < i_td or i > i_lo]
+        want = (i_td, i_lo, min(f_ss) if f_ss else math.nan, len(f_ss),
+                min(G[i, 1] for i in range(i_td, i_lo)),
+                min([G[i, 2] for i in ss] + [G[i, 2] for i in range(i_td, i_lo)]),
+                dip([G[i, 0] for i in range(i_td, i_lo)]), dip([G[i, 0] for i in ss if i < i_td]))
+        got = mg._reduce(G, ph)
+        assert all(same(float(a), float(b)) for a, b in zip(got, want)), (ph, G, got, want)
+    assert mg._reduce(np.zeros((3, 4)), np.array([0, 0, 0]))[:2] == (-1, -1)
+
 # ---------------------------------------------------------------- solver robustness
 def test_probes_near_an_event_are_shortened_and_report_status(ankle_edge):
     """At the last orbit before flight the default probes cross the event."""

@@ -23,8 +23,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from ..dynamics import status as st
+from ..dynamics.engine import guards_along
 
 
 @dataclass(frozen=True)
@@ -145,11 +147,75 @@ def scales(params) -> dict:
             "tilt_margin": 1.0}
 
 
+@njit(cache=True)
 def _interior_dip(v) -> float:
     """Smallest interior local minimum of ``v`` (nan if none): a guard that dips towards
     zero and recovers before it finally crosses."""
-    mins = [v[k] for k in range(1, len(v) - 1) if v[k - 1] > v[k] <= v[k + 1]]
-    return float(min(mins)) if mins else float("nan")
+    r = np.nan
+    found = False
+    for k in range(1, v.shape[0] - 1):
+        if v[k - 1] > v[k] and v[k] <= v[k + 1]:
+            if not found:
+                r = v[k]
+                found = True
+            elif v[k] < r:  # Python's min: the first of equals, never replaced by nan
+                r = v[k]
+    return r
+
+
+@njit(cache=True)
+def _reduce(G, ph):
+    """The reductions :func:`compute` needs from the guards ``G`` along a record with
+    phases ``ph`` (both of length n_rec); minima taken as Python's ``min`` takes them.
+
+    Returns ``(i_td, i_lo, f_ss_min, n_f_ss, f_lead_min, tilt_min, dip, swing_dip)``:
+    the first record points after touchdown and after liftoff (-1 if none), the
+    smallest stance force in single support away from liftoff (over ``n_f_ss``
+    points), the smallest leading force in double support, the smallest tilt
+    margin, and the trailing-force and swing-height dips (nan if none).
+    """
+    n = ph.shape[0]
+    i_td = -1
+    for i in range(1, n):
+        if ph[i - 1] == 0 and ph[i] == 1:
+            i_td = i
+            break
+    i_lo = -1
+    if i_td >= 0:
+        for i in range(i_td + 1, n):
+            if ph[i - 1] == 1 and ph[i] == 0:
+                i_lo = i
+                break
+    if i_lo < 0:
+        return i_td, i_lo, np.nan, 0, np.nan, np.nan, np.nan, np.nan
+    f_ss = np.nan
+    n_f = 0
+    tilt = np.nan
+    n_tilt = 0
+    for i in range(n):  # single support, in record order
+        if ph[i] == 0:
+            if i < i_td or i > i_lo:
+                if n_f == 0 or G[i, 1] < f_ss:
+                    f_ss = G[i, 1]
+                n_f += 1
+            if n_tilt == 0 or G[i, 2] < tilt:
+                tilt = G[i, 2]
+            n_tilt += 1
+    f_lead = G[i_td, 1]
+    for i in range(i_td, i_lo):  # double support, after the single-support points
+        if G[i, 1] < f_lead:
+            f_lead = G[i, 1]
+        if n_tilt == 0 or G[i, 2] < tilt:
+            tilt = G[i, 2]
+        n_tilt += 1
+    dip = _interior_dip(G[i_td:i_lo, 0])
+    sw = np.empty(i_td)
+    n_sw = 0
+    for i in range(i_td):
+        if ph[i] == 0:
+            sw[n_sw] = G[i, 0]
+            n_sw += 1
+    return i_td, i_lo, f_ss, n_f, f_lead, tilt, dip, _interior_dip(sw[:n_sw])
 
 
 LIFT_FRACTION = 1e-3
@@ -176,63 +242,50 @@ def compute(ctx, x) -> Margins:
     rec_t, rec_y, rec_ph, rec_psi, n_rec = out[8], out[9], out[10], out[11], out[12]
     if status != 0 or n_td != 1 or n_sw != 1 or out[2] != 0:
         return Margins()
-    t = rec_t[:n_rec]
-    ph = rec_ph[:n_rec]
-    psi = rec_psi[:n_rec]
-    ys = rec_y[:n_rec]
     p = ctx.p
-    g = np.zeros(4)
-
-    def guard(i):
-        m.guards(int(ph[i]), float(t[i]), ys[i], float(psi[i]), p, g)
-        return g.copy()
-
-    # the record holds both sides of each event: find the phase switches
-    i_td = next(i for i in range(1, n_rec) if ph[i - 1] == 0 and ph[i] == 1)
-    i_lo = next(i for i in range(i_td + 1, n_rec) if ph[i - 1] == 1 and ph[i] == 0)
-    ss = [i for i in range(n_rec) if ph[i] == 0]
-    ds = [i for i in range(i_td, i_lo)]
-    gs_ss = [guard(i) for i in ss]
-    gs_ds = [guard(i) for i in ds]
-    g_pre = guard(i_td - 1)
-    g_post = guard(i_td)
-    # stance force: from the section to touchdown (the new stance leg after the
-    # switch starts at the liftoff instant with the trailing leg's force)
-    f_ss = [gv[1] for i, gv in zip(ss, gs_ss) if i < i_td or i > i_lo]
-    tilt = [gv[2] for gv in gs_ss] + [gv[2] for gv in gs_ds]
-    g0 = np.zeros(4)
-    m.guards(0, 0.0, x, ctx.psi0, p, g0)
+    # the guards at every recorded point, in one compiled pass (row i: record point i)
+    if m.guards_along is not None:
+        G = m.guards_along(rec_t, rec_y, rec_ph, rec_psi, n_rec, p)
+    else:
+        G = guards_along(m.guards, rec_t, rec_y, rec_ph, rec_psi, n_rec, p)
+    # the record holds both sides of each event: the phase switches give the
+    # touchdown and liftoff points; stance force from the section to touchdown
+    # (the new stance leg after the switch starts at the liftoff instant with the
+    # trailing leg's force); the trailing leg's force in double support: an
+    # interior minimum (a dip before its final descent to liftoff) reaching 0
+    # would move liftoff earlier; the swing foot's height from the section to
+    # touchdown: a dip to 0 before its final descent would be an earlier touchdown
+    i_td, i_lo, f_ss, n_f_ss, f_lead, tilt, dip, swing_dip = _reduce(G, rec_ph[:n_rec])
+    if i_lo < 0:  # pragma: no cover - a walking step's record has both switches
+        raise RuntimeError("recorded half stride without a touchdown and a liftoff")
+    g_pre, g_post = G[i_td - 1], G[i_td]
     # the new swing foot right after liftoff: it leaves the ground like
     # c (t - t_lo)^3; c from a short flow of 1e-3 of the remaining half stride
-    t_lo, span = float(t[i_lo]), float(0.5 * ctx.period - t[i_lo])
+    t_lo, span = float(rec_t[i_lo]), float(0.5 * ctx.period - rec_t[i_lo])
     lift = []
     integ = m.integrate
     if integ is not None and span > 0:
         dt = LIFT_FRACTION * span
-        g_lo = guard(i_lo)[0]
-        o = integ(ys[i_lo].copy(), 0, float(psi[i_lo]), p, t_lo, t_lo + dt, ctx.rtol,
+        g_lo = G[i_lo, 0]
+        o = integ(rec_y[i_lo].copy(), 0, float(rec_psi[i_lo]), p, t_lo, t_lo + dt, ctx.rtol,
                   ctx.atol, 1, False, RECORD_STEPS)
         if o[4] == 0 and o[2] == 0:
+            g = np.zeros(4)
             m.guards(0, t_lo + dt, o[0], float(o[3]), p, g)
             lift = [(g[0] - g_lo) / dt ** 3]
-    # the trailing leg's force in double support: an interior minimum (a dip
-    # before its final descent to liftoff) reaching 0 would move liftoff earlier
-    dip = _interior_dip([gv[0] for gv in gs_ds])
-    # the swing foot's height from the section to touchdown: a dip to 0 before
-    # its final descent would be an earlier touchdown
-    swing_dip = _interior_dip([gv[0] for i, gv in zip(ss, gs_ss) if i < i_td])
     vals = {
         "trailing_force_dip": dip,
         "swing_dip": swing_dip,
         "stance_force_touchdown": g_pre[1],
-        "stance_force_min": min(f_ss) if f_ss else g_pre[1],
+        "stance_force_min": f_ss if n_f_ss else g_pre[1],
         "leading_force_touchdown": g_post[1],
-        "leading_force_min": min(gv[1] for gv in gs_ds) if gs_ds else g_post[1],
-        "double_support_time": float(t[i_lo] - t[i_td]),
-        "liftoff_before_section": float(0.5 * ctx.period - t[i_lo]),
-        "swing_clearance": float(g0[0]),
+        "leading_force_min": f_lead,
+        "double_support_time": float(rec_t[i_lo] - rec_t[i_td]),
+        "liftoff_before_section": float(0.5 * ctx.period - rec_t[i_lo]),
+        # the record starts at the section state itself (phase 0, t = 0, psi0)
+        "swing_clearance": float(G[0, 0]),
         "swing_lift": float(min(lift)) if lift else float("nan"),
-        "tilt_margin": float(min(tilt)),
+        "tilt_margin": tilt,
     }
     _ = y_end
     return build({k: float(v) for k, v in vals.items() if math.isfinite(float(v))})
