@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import re
 import subprocess
 import sys
 import time
@@ -101,6 +102,124 @@ def run_chapter(nb: Path, out_dir: Path, recompute=False, quick=False, kernel="p
     pm.execute_notebook(str(nb), str(out), parameters=params, kernel_name=kernel,
                         cwd=str(nb.parent), progress_bar=False)
     return out
+
+
+_CALL = re.compile(r"(?<![\w.])(?:\w+\.)?(\w+_study)\(([^\n]*)")
+AGGREGATE_CALLS = {"record_why(": "claims.record(", "edge_kinds(": "_study(",
+                   "grazing_events(": "_study("}
+"""Calls that read other chapters' results wholesale -> what those chapters call:
+the ledger's "why" table needs every chapter that records claims, the edge kinds
+of every cached study every chapter that runs a study."""
+
+
+def _code(nb: Path) -> str:
+    import json
+
+    return "\n".join("".join(c["source"]) for c in json.loads(nb.read_text())["cells"]
+                     if c.get("cell_type") == "code")
+
+
+def study_calls(nb: Path) -> tuple[set, set]:
+    """``(produces, reads)``: the study functions a chapter's code cells call.
+
+    A call that passes ``recompute=recompute`` produces (it recomputes its
+    cache when the chapter is run with ``recompute``); any other call reads a
+    cache that some chapter produces.
+    """
+    produces, reads = set(), set()
+    for m in _CALL.finditer(_code(nb)):
+        (produces if "recompute=recompute" in m.group(2) else reads).add(m.group(1))
+    return produces, reads
+
+
+def dependencies(chs: list[Path]) -> dict:
+    """Chapter -> the chapters whose caches it reads (and so must run first).
+
+    Derived from :func:`study_calls`. A chapter that aggregates runs after
+    every chapter that does not; the root chapter (the introduction, which
+    assembles the claims ledger) after all.
+    """
+    nbs = [c for c in chs if c.suffix == ".ipynb"]
+    code = {c: _code(c) for c in nbs}
+    calls = {c: study_calls(c) for c in nbs}
+    deps = {}
+    for c, (_prod, reads) in calls.items():
+        deps[c] = {o for o, (prod, _r) in calls.items() if o != c and prod & reads}
+        for agg, needs in AGGREGATE_CALLS.items():
+            if agg in code[c]:
+                deps[c] |= {o for o in nbs if o not in (c, chs[0]) and needs in code[o]
+                            and not any(a in code[o] for a in AGGREGATE_CALLS)}
+    if chs and chs[0] in deps:
+        deps[chs[0]] = set(calls) - {chs[0]}
+    return deps
+
+
+def _run_in_process(nb: Path, out_dir: Path, recompute: bool, quick: bool):
+    """Run one chapter in a fresh interpreter: ``(returncode, output, wall seconds)``."""
+    t0 = time.perf_counter()
+    code = ("from pathlib import Path; from frontal.book.reproduce import run_chapter; "
+            f"run_chapter(Path({str(nb)!r}), Path({str(out_dir)!r}), recompute={recompute!r}, "
+            f"quick={quick!r})")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    return proc.returncode, (proc.stderr or proc.stdout), time.perf_counter() - t0
+
+
+def _run_chapters(sel, deps, out_dir, recompute, quick, jobs, log=print, runner=None):
+    """Run the notebooks in ``sel`` with up to ``jobs`` at a time, each after its dependencies.
+
+    Each chapter runs in its own process (its own papermill kernel; ``runner``
+    replaces :func:`_run_in_process`); returns ``{chapter: wall seconds}`` in
+    completion order. A failure stops the scheduling of new chapters; it is
+    raised (``RuntimeError``) once the running ones have ended.
+    """
+    import concurrent.futures as cf
+
+    from .rerun import run_times
+
+    mode = "quick" if quick else "recompute" if recompute else "cached"
+    # the longest chapters (as last recorded) first, so that two lanes end together
+    pending = sorted((c for c in sel if c.suffix == ".ipynb"),
+                     key=lambda c: -run_times(c.stem).get(mode, {}).get("seconds", 0.0))
+    chosen = set(pending)
+    done, times = set(), {}
+    # dependencies outside the selection are taken as already run (their caches are read)
+    need = {c: {d for d in deps.get(c, ()) if d in chosen} for c in pending}
+    running = {}
+    error = None
+
+    run = runner or _run_in_process
+
+    def launch(nb):
+        return run(nb, out_dir, recompute, quick)
+
+    with cf.ThreadPoolExecutor(max_workers=jobs) as pool:
+        while pending or running:
+            if error is None:
+                for nb in [c for c in pending if need[c] <= done][:max(0, jobs - len(running))]:
+                    pending.remove(nb)
+                    log(f"[reproduce] {nb.relative_to(ROOT) if nb.is_relative_to(ROOT) else nb} "
+                        f"(recompute={recompute}, quick={quick})")
+                    running[pool.submit(launch, nb)] = nb
+            elif not running:
+                break
+            if not running:  # nothing runnable: a dependency cycle
+                raise RuntimeError("chapters wait on each other: "
+                                   + ", ".join(c.stem for c in pending))
+            fin, _ = cf.wait(running, return_when=cf.FIRST_COMPLETED)
+            for f in fin:
+                nb = running.pop(f)
+                rc, output, dt = f.result()
+                if rc != 0:
+                    tail = str(output).strip().splitlines()[-25:]
+                    log(f"[reproduce]   {nb.stem} FAILED after {dt:.0f} s:\n" + "\n".join(tail))
+                    error = error or RuntimeError(f"chapter {nb.stem} failed")
+                    continue
+                log(f"[reproduce]   {nb.stem} done in {dt:.0f} s")
+                done.add(nb)
+                times[nb] = dt
+    if error is not None:
+        raise error
+    return times
 
 
 def build_book(root: Path = ROOT, builddir: Path | None = None, extra_args=()) -> int:
@@ -206,6 +325,9 @@ def main(argv=None) -> int:
                     help="run only this chapter (file stem, or its number such as 5 or 05); "
                          "repeatable")
     ap.add_argument("--no-build", action="store_true", help="do not build the HTML book")
+    ap.add_argument("--jobs", type=int, default=2, metavar="N",
+                    help="chapters run at the same time, each after the chapters whose "
+                         "caches it reads (default 2; 1 runs them one by one)")
     ap.add_argument("--check", action="store_true",
                     help="recompute nothing; list caches that are missing, damaged, or made "
                          "with other parameters or code (exit 1 if any)")
@@ -214,6 +336,8 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     if os.environ.get("FRONTAL_DATA"):  # chapters run in book/: pin a relative path here
         os.environ["FRONTAL_DATA"] = str(Path(os.environ["FRONTAL_DATA"]).expanduser().absolute())
+    if not 1 <= a.jobs <= 64:
+        ap.error(f"--jobs must be an integer in [1, 64], got {a.jobs}")
     if a.check:
         if a.recompute or a.quick or a.chapter:
             ap.error("--check takes no other option")
@@ -223,19 +347,20 @@ def main(argv=None) -> int:
     except ValueError as exc:
         ap.error(str(exc))
     chs = chapters()
-    # the introduction assembles the ledger from the others: run it last
-    sel = sorted(sel, key=lambda p: p == chs[0])
-    for nb in sel:
-        if nb.suffix != ".ipynb":
-            continue
-        t0 = time.perf_counter()
-        print(f"[reproduce] {nb.relative_to(ROOT)} (recompute={a.recompute}, quick={a.quick})",
-              flush=True)
-        run_chapter(nb, Path(a.output), recompute=a.recompute, quick=a.quick)
-        dt = time.perf_counter() - t0
-        print(f"[reproduce]   done in {dt:.0f} s", flush=True)
+    # the introduction assembles the ledger from the others: it runs last
+    t0 = time.perf_counter()
+    try:
+        times = _run_chapters(sel, dependencies(chs), Path(a.output), a.recompute, a.quick,
+                              a.jobs, log=lambda m: print(m, flush=True))
+    except RuntimeError as exc:
+        print(f"[reproduce] {exc}", file=sys.stderr, flush=True)
+        return 1
+    print(f"[reproduce] {len(times)} chapters in {time.perf_counter() - t0:.0f} s "
+          f"({a.jobs} at a time)", flush=True)
+    mode = "quick" if a.quick else "recompute" if a.recompute else "cached"
+    for nb, dt in times.items():
         # the chapters' rerun boxes quote these wall times (book/run_times.json)
-        record_run_time(nb.stem, "quick" if a.quick else "recompute" if a.recompute else "cached", dt)
+        record_run_time(nb.stem, mode, dt)
     if a.no_build:
         return 0
     print("[reproduce] jupyter-book build .", flush=True)
