@@ -4,8 +4,11 @@ Each chapter listed in ``_toc.yml`` is executed with papermill, passing its
 ``parameters`` cell ``recompute`` and ``quick``. With ``--recompute`` every
 chapter recomputes its results and rewrites its caches under ``data/``;
 without it, chapters read their caches (recomputing only what is missing or
-was made with other parameters). The introduction, whose claims ledger is
-assembled from the other chapters' results, runs last. Finally
+was made with other parameters). ``--jobs`` chapters (default 2) run at the
+same time, each in its own process and only after the chapters whose caches or
+claims it reads (:func:`dependencies`, derived from the chapters' code); the
+introduction, whose claims ledger is assembled from the other chapters'
+results, runs last. Finally
 ``jupyter-book build --all`` renders the HTML book into ``_build/html``.
 
 ``--check`` recomputes nothing: it asks every study (:data:`STUDIES`) which
