@@ -370,3 +370,25 @@ def test_extended_branch_end_is_named_by_a_margin():
     r = min_stride_frequency(PARAM_SETS["heavy_soft"], "extended")
     assert r.edge.kind == "grazing" and r.edge.event == "trailing_force_dip"
     assert 0 < r.orbit.margins["trailing_force_dip"].value < 0.01 * 90 * 9.81
+
+
+@pytest.mark.parametrize("model", ["fixed_hip", "fixed_ankle", "extended"])
+def test_margins_from_the_variational_record_equal_a_plain_recorded_flow(model):
+    """The orbit's margins are read from the recorded variational run (the
+    sensitivities take no part in the step control, so the states and events
+    are those of the plain flow): equal, to the last bit, to a fresh plain run's."""
+    from frontal.analysis import margins as mg
+    from frontal.analysis.orbits import jacobian_variational
+
+    r = periodic_orbit(BENCHMARK, model, 21.0)
+    ctx = MapContext.build(BENCHMARK, model, 21.0)
+    fresh = mg.compute(ctx, r.state)
+    assert r.margins and set(r.margins) == set(fresh)
+    for k in fresh:
+        assert r.margins[k].value == fresh[k].value, k
+    J, flow = jacobian_variational(ctx, r.state, record=True)
+    plain = ctx.flow(r.state, record=True, max_steps=mg.RECORD_STEPS)
+    n = int(plain[12])
+    assert int(flow[12]) == n and np.array_equal(flow[9], plain[9][:n])
+    assert np.array_equal(flow[0], plain[0])
+    assert np.allclose(J, r.jacobian, rtol=0, atol=0)

@@ -227,17 +227,23 @@ RECORD_STEPS = 4000
 steps at rtol 1e-10; the record's buffers are sized by this budget)."""
 
 
-def compute(ctx, x) -> Margins:
+def compute(ctx, x, flow=None) -> Margins:
     """Event margins along the half stride from section state ``x``.
 
-    ``ctx`` is a :class:`frontal.analysis.orbits.MapContext`. Returns an empty
-    :class:`Margins` when the half stride is not a walking step.
+    ``ctx`` is a :class:`frontal.analysis.orbits.MapContext`. ``flow``: the
+    recorded run from ``x`` if one was made already (as ``ctx.flow(x,
+    record=True)`` returns it, e.g. by the variational run of
+    :func:`frontal.analysis.orbits.jacobian_variational`); else one is made
+    here. Returns an empty :class:`Margins` when the half stride is not a
+    walking step.
     """
     m = ctx.model
     x = np.asarray(x, dtype=float)
-    out = ctx.flow(x, record=True, max_steps=RECORD_STEPS)
-    if out[4] == st.MAX_STEPS:
-        out = ctx.flow(x, record=True)
+    out = flow
+    if out is None:
+        out = ctx.flow(x, record=True, max_steps=RECORD_STEPS)
+        if out[4] == st.MAX_STEPS:
+            out = ctx.flow(x, record=True)
     y_end, status, n_td, n_sw = out[0], out[4], out[5], out[6]
     rec_t, rec_y, rec_ph, rec_psi, n_rec = out[8], out[9], out[10], out[11], out[12]
     if status != 0 or n_td != 1 or n_sw != 1 or out[2] != 0:

@@ -19,6 +19,7 @@ from ..dynamics.layout import P_T, pack
 from ..dynamics.models import get_model
 from ..dynamics.models.base import register_shooting
 from ..dynamics.params import ModelParams, check_omega
+from .margins import RECORD_STEPS
 
 DEFAULT_RTOL = 1e-10
 DEFAULT_ATOL = 1e-12
@@ -265,24 +266,36 @@ def map_noise(P, x) -> float:
     return NOISE_FACTOR * (rtol * max(1.0, float(np.max(np.abs(x)))) + atol)
 
 
-def jacobian_variational(ctx: "MapContext", x):
+def jacobian_variational(ctx: "MapContext", x, record=False):
     """DP at ``x`` from the variational equations with saltation matrices.
 
     Returns ``None`` when the model offers no variational integrator or the
-    half stride from ``x`` is not a walking step.
+    half stride from ``x`` is not a walking step. With ``record=True`` returns
+    ``(DP or None, flow)``: ``flow`` is the run as :meth:`MapContext.flow`
+    with ``record=True`` returns it, states only. The sensitivities do not
+    take part in the step-size control, so the states and events are those of
+    the plain flow, and the event margins can be read from this record
+    (:func:`frontal.analysis.margins.compute`) without another run.
     """
     m = ctx.model
     if m.integrate_variational is None:
-        return None
+        return (None, None) if record else None
     n = len(x)
     ya = np.concatenate([np.asarray(x, float), np.eye(n).ravel()])
-    out = m.integrate_variational(ya, 0, ctx.psi0, ctx.p, 0.0, 0.5 * ctx.period, ctx.rtol,
-                                  ctx.atol, 1, False, MAX_STEPS)
+    args = (ya, 0, ctx.psi0, ctx.p, 0.0, 0.5 * ctx.period, ctx.rtol, ctx.atol, 1)
+    out = m.integrate_variational(*args, record, RECORD_STEPS if record else MAX_STEPS)
+    if record and out[4] == st.MAX_STEPS:
+        out = m.integrate_variational(*args, True, MAX_STEPS)
     ctx.nmaps += 1
     ctx.nfev += int(out[7]) * (2 * n + 1)
-    if out[4] != 0 or out[5] != 1 or out[6] != 1 or out[2] != 0:
-        return None
-    return out[0][n:].reshape(n, n).copy()
+    ok = not (out[4] != 0 or out[5] != 1 or out[6] != 1 or out[2] != 0)
+    J = out[0][n:].reshape(n, n).copy() if ok else None
+    if not record:
+        return J
+    n_rec = int(out[12])
+    flow = (out[0][:n].copy(), *out[1:9], np.ascontiguousarray(out[9][:n_rec, :n]),
+            *out[10:])
+    return J, flow
 
 
 def _fd_steps(x):
@@ -631,13 +644,14 @@ def shoot(P, params: ModelParams, guess=None, method="newton", control=None, tol
                          state_names=m.state_names, residual=res, multipliers=np.array([]),
                          status=status, iterations=it, method=label or method, control=control,
                          near_event=near, history=hist)
+    flow = None  # the recorded variational run, reused for the margins
     if status == st.OK and multipliers:
         J = None
         if jacobian in ("auto", "variational"):
             if not variational_ok and jacobian == "variational":
                 raise ValueError(f"model {m.name!r} has no variational integrator here; use 'fd'")
             if variational_ok:
-                J = jacobian_variational(P, x)
+                J, flow = jacobian_variational(P, x, record=margins)
         if J is None and jacobian != "variational":
             J, js = jacobian_fd(P, x, central=True, report=True)
             if J is None:
@@ -653,7 +667,7 @@ def shoot(P, params: ModelParams, guess=None, method="newton", control=None, tol
     if result.status == st.OK and margins and isinstance(P, MapContext):
         from .margins import compute
 
-        result.margins = compute(P, x)
+        result.margins = compute(P, x, flow=flow)
     result.nmaps = P.nmaps
     return result
 
