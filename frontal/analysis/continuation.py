@@ -49,7 +49,11 @@ class ContinuationSettings:
     omega_max, omega_min : float
         Scanned range (rad/s); the continuation runs downwards from ``omega_max``.
     step : float
-        Largest step (rad/s).
+        Continuation step (rad/s) wherever the largest multiplier is near 1.
+    max_step : float or None
+        Largest step (rad/s), taken only where the largest multiplier's
+        distance from 1 is large against its change per step (see
+        :func:`multiplier_step`); ``None`` means ``step`` (a fixed-step walk).
     step_min : float
         Step floor (rad/s): a branch end is located to this width; far below
         ``resolution`` by default (``resolution / 8``).
@@ -72,6 +76,7 @@ class ContinuationSettings:
     rule: str = "lowest"
     max_points: int = 3000
     fold_window: float = 0.2
+    max_step: float | None = None
 
     def __post_init__(self):
         for name in ("omega_max", "omega_min", "step", "step_min", "resolution", "fold_window"):
@@ -81,6 +86,11 @@ class ContinuationSettings:
         if not self.omega_min < self.omega_max:
             raise ValueError(f"need 0 < omega_min < omega_max, got {self.omega_min!r}, "
                              f"{self.omega_max!r}")
+        if self.max_step is not None:
+            v = self.max_step
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= self.step):
+                raise ValueError(f"max_step must be a finite number >= step ({self.step!r}), "
+                                 f"got {v!r}")
         if self.step_min > self.step:
             raise ValueError(f"step_min must be <= step, got {self.step_min!r} > {self.step!r}")
         if self.step_min > self.resolution:
@@ -90,6 +100,45 @@ class ContinuationSettings:
             raise ValueError(f"rule must be 'lowest' or 'first', got {self.rule!r}")
         if not (isinstance(self.max_points, int) and self.max_points >= 10):
             raise ValueError(f"max_points must be an integer >= 10, got {self.max_points!r}")
+
+
+STEP_SAFETY = 0.25
+"""A step may change the largest multiplier by at most this fraction of its distance from 1."""
+
+
+def multiplier_step(omegas, mus, settings: "ContinuationSettings") -> float:
+    """Largest next step allowed by the largest-multiplier curve m(omega) = max|mu|.
+
+    ``omegas``, ``mus``: the last accepted orbits of a walk (at least two,
+    most recent last). Far from a stability change the step may grow up to
+    ``settings.max_step``: as long as the change of m predicted over the step
+    (linear, plus the curvature seen over the last three orbits) stays below
+    :data:`STEP_SAFETY` times m's distance from 1, a crossing of 1 (and with it
+    a narrow stable or unstable band) cannot hide between two orbits unless m
+    bends much more sharply than anywhere seen before. Near a crossing, or
+    with too little history, the step is ``settings.step``.
+    """
+    s = settings
+    if s.max_step is None or s.max_step <= s.step or len(omegas) < 2:
+        return s.step
+    w1, w0 = omegas[-1], omegas[-2]
+    m1, m0 = mus[-1], mus[-2]
+    if not (math.isfinite(m1) and math.isfinite(m0)) or w1 == w0:
+        return s.step
+    dist = abs(m1 - 1.0)
+    slope = abs((m1 - m0) / (w1 - w0))
+    curv = 0.0
+    if len(omegas) >= 3 and math.isfinite(mus[-3]) and omegas[-3] != w0:
+        s1 = (m1 - m0) / (w1 - w0)
+        s0 = (m0 - mus[-3]) / (w0 - omegas[-3])
+        curv = abs(s1 - s0) / abs(0.5 * (w1 - omegas[-3]))
+    # largest h with slope h + curv h^2 / 2 <= STEP_SAFETY dist
+    budget = STEP_SAFETY * dist
+    if curv > 0:
+        h = (-slope + math.sqrt(slope * slope + 2.0 * curv * budget)) / curv
+    else:
+        h = budget / slope if slope > 0 else math.inf
+    return min(max(h, s.step), s.max_step)
 
 
 @dataclass

@@ -28,7 +28,7 @@ from . import margins as mg
 from ..dynamics import status as st
 from ..dynamics import validation
 from ..dynamics.validation import default_omega_max  # noqa: F401  (re-exported)
-from .continuation import Band, ContinuationSettings, Edge, arclength
+from .continuation import Band, ContinuationSettings, Edge, arclength, multiplier_step
 from ..dynamics.models import get_model
 from .orbits import OrbitResult, multiplier_kind, periodic_orbit
 from ..dynamics.params import ModelParams
@@ -207,6 +207,10 @@ MAX_JUMPS = 4
 """Steps per walk shortened to land just before a margin's predicted zero."""
 
 
+PREDICTOR_POINTS = 4
+"""Orbits the walk's predictor extrapolates through (a cubic)."""
+
+
 class _Branch:
     """The stride-frequency continuation of one cycle (see :func:`min_stride_frequency`)."""
 
@@ -307,11 +311,35 @@ class _Branch:
         return None
 
     def predictor(self, seq, om):
+        """Extrapolated state at ``om``: the polynomial through the last orbits.
+
+        Cubic through the last four orbits of the walk (quadratic through
+        three, linear through two): along a smooth branch the first Newton
+        residual then falls like the step to the fourth power.
+        """
+        pts = seq[-PREDICTOR_POINTS:]
+        if len(pts) < 2:
+            return seq[-1].state
+        w = [r.omega for r in pts]
+        # Newton's divided differences, most recent orbit first
+        pts, w = pts[::-1], w[::-1]
+        coef = [r.state for r in pts]
+        for k in range(1, len(pts)):
+            for i in range(len(pts) - 1, k - 1, -1):
+                coef[i] = (coef[i] - coef[i - 1]) / (w[i] - w[i - k])
+        x = coef[-1]
+        for i in range(len(pts) - 2, -1, -1):
+            x = coef[i] + (om - w[i]) * x
+        return x
+
+    @staticmethod
+    def chord(seq, om):
+        """Chord matrix for Newton at ``om``: the last two exact Jacobians extrapolated."""
         a = seq[-1]
-        if len(seq) < 2:
-            return a.state
+        if len(seq) < 2 or a.jacobian is None or seq[-2].jacobian is None:
+            return a.jacobian
         b = seq[-2]
-        return a.state + (a.state - b.state) * (om - a.omega) / (a.omega - b.omega)
+        return a.jacobian + (a.jacobian - b.jacobian) * (om - a.omega) / (a.omega - b.omega)
 
     def _margin_root(self, seq, h):
         """Where the margin closest to zero is predicted to vanish (secant), if within ``h``."""
@@ -349,13 +377,15 @@ class _Branch:
                 jumps += 1
             om = last.omega + direction * hs
             om = max(om, bound) if direction < 0 else min(om, bound)
-            r = self.solve(om, self.predictor(seq, om), last.jacobian)
+            r = self.solve(om, self.predictor(seq, om), self.chord(seq, om))
             if r.exists:
                 self.accept(r, "predictor")
                 seq.append(r)
                 if self.until_stable and r.stable:
                     return None
-                h = min(s.step, 1.6 * h)
+                cap = multiplier_step([x.omega for x in seq[-3:]],
+                                      [x.max_multiplier for x in seq[-3:]], s)
+                h = min(cap, 1.6 * h)
                 continue
             self.rows.append(_row(r, "predictor", False))
             if abs(last.omega - om) > s.step_min * 1.0001:
@@ -502,29 +532,67 @@ class _Branch:
             r = r2 if r2.exists else r
         return r
 
+    def _crossing(self, a, b):
+        """Where max|mu| = 1 between ``a`` (above) and ``b`` (below), by interpolation.
+
+        A quadratic through the bracket's ends and the accepted orbit nearest
+        to them (the multiplier curve is smooth along a branch), its root in
+        the bracket; the secant of the two ends when the quadratic has none.
+        """
+        lo, hi = b.omega, a.omega
+        fa, fb = a.max_multiplier - 1.0, b.max_multiplier - 1.0
+        sec = hi + fa * (lo - hi) / (fb - fa) if fb != fa else 0.5 * (lo + hi)
+        mid = 0.5 * (lo + hi)
+        third = [r for r in self.acc if abs(r.omega - lo) > 1e-12 and abs(r.omega - hi) > 1e-12
+                 and math.isfinite(r.max_multiplier)]
+        if not third:
+            return sec
+        c = min(third, key=lambda r: abs(r.omega - mid))
+        w = np.array([hi, lo, c.omega])
+        f = np.array([fa, fb, c.max_multiplier - 1.0])
+        # Newton form: f = f0 + d1 (w - w0) + d2 (w - w0)(w - w1)
+        d1 = (f[1] - f[0]) / (w[1] - w[0])
+        d2 = ((f[2] - f[1]) / (w[2] - w[1]) - d1) / (w[2] - w[0])
+        # as a polynomial in u = w - w0: d2 u^2 + (d1 - d2 (w1 - w0)) u + f0
+        A, B, C = d2, d1 - d2 * (w[1] - w[0]), f[0]
+        if abs(A) < 1e-14 * max(abs(B), 1e-300):
+            return sec
+        disc = B * B - 4 * A * C
+        if disc < 0:
+            return sec
+        q = -0.5 * (B + math.copysign(math.sqrt(disc), B))
+        roots = [q / A] + ([C / q] if q != 0 else [])
+        inside = [hi + u for u in roots if lo < hi + u < hi]
+        if not inside:
+            return sec
+        return min(inside, key=lambda x: abs(x - sec))
+
     def bisect(self, a, b):
         """Narrow a stability change between existing orbits ``a`` (above) and ``b`` (below).
 
-        Each round solves one orbit at the interpolated crossing of
-        max|mu| = 1 while the bracket is wide, then a pair +-0.45 resolution
-        around it (every third round: the midpoint), so a smooth crossing is
-        bracketed to the resolution in a few solves.
+        Each round solves one orbit where the interpolated multiplier curve
+        crosses 1 (:meth:`_crossing`; the midpoint when the last round did not
+        halve the bracket). Once two successive estimates agree to a quarter
+        of the resolution (or the bracket is within 2.5 resolutions), a pair
+        at +-0.45 resolution around the estimate closes the bracket, so a
+        smooth crossing is located in about three solves.
         """
         res = self.s.resolution
-        k = 0
+        prev = None
+        width_before = math.inf
         while abs(a.omega - b.omega) > res and self.nsolves < self.s.max_points:
-            k += 1
             lo, hi = b.omega, a.omega
-            ma, mb = a.max_multiplier, b.max_multiplier
-            if k % 3 == 0 or hi - lo < 2.5 * res or mb == ma:
-                targets = [0.5 * (lo + hi)]
+            c = self._crossing(a, b)
+            if hi - lo > 0.5 * width_before:  # slow progress: bisect
+                c = 0.5 * (lo + hi)
+                prev = None
+            width_before = hi - lo
+            if hi - lo <= 2.5 * res or (prev is not None and abs(c - prev) < 0.25 * res):
+                c = min(max(c, lo + 0.5 * res), hi - 0.5 * res)
+                targets = [t for t in (c + 0.45 * res, c - 0.45 * res) if lo < t < hi]
             else:
-                c = hi + (1.0 - ma) * (lo - hi) / (mb - ma)
-                if hi - lo > 8 * res:  # far: one regula-falsi point, kept off the ends
-                    targets = [min(max(c, lo + 0.2 * (hi - lo)), hi - 0.2 * (hi - lo))]
-                else:
-                    c = min(max(c, lo + 0.5 * res), hi - 0.5 * res)
-                    targets = [t for t in (c + 0.45 * res, c - 0.45 * res) if lo < t < hi]
+                targets = [min(max(c, lo + 0.02 * (hi - lo)), hi - 0.02 * (hi - lo))]
+            prev = c
             failed = False
             for om in targets:
                 if not (b.omega < om < a.omega):
@@ -614,7 +682,7 @@ def _reason(edge: Edge) -> str:
 def min_stride_frequency(params: ModelParams, model="fixed_hip", control=None,
                          omega_max=None, omega_min=None, step=None, resolution=0.01,
                          rtol=None, atol=None, orbit_fn=None, rule="lowest", step_min=None,
-                         max_points=3000) -> MinFrequencyResult:
+                         max_points=3000, max_step=None) -> MinFrequencyResult:
     """Minimum stride frequency omega_s,min for a stable symmetric cycle.
 
     Parameters
@@ -630,7 +698,15 @@ def min_stride_frequency(params: ModelParams, model="fixed_hip", control=None,
     omega_min : float, optional
         Where it stops (rad/s); default 0.2 x omega_max.
     step : float, optional
-        Largest continuation step (rad/s); default omega_max / 60.
+        Continuation step (rad/s) where the largest multiplier is near 1;
+        default omega_max / 60.
+    max_step : float, optional
+        Largest continuation step (rad/s), taken where the largest
+        multiplier is far from 1 against its change per step (see
+        :func:`frontal.analysis.continuation.multiplier_step`); default
+        ``step`` (a fixed-step walk). Larger values save orbit solves but can
+        miss a band narrower than the step whose multiplier curve rises
+        sharply from far below 1 (the extended benchmark has one, 0.08 rad/s wide).
     resolution : float
         Width to which stability edges are bisected (rad/s), default 0.01.
     step_min : float, optional
@@ -652,15 +728,16 @@ def min_stride_frequency(params: ModelParams, model="fixed_hip", control=None,
     opts = validation.check_search(params, model, control=control, omega_max=omega_max,
                                    omega_min=omega_min, step=step, resolution=resolution,
                                    rtol=rtol, atol=atol, rule=rule, step_min=step_min,
-                                   max_points=max_points)
+                                   max_points=max_points, max_step=max_step)
     model = get_model(model)
     # validated, with the defaults filled in (omega_max, 0.2 omega_max, omega_max / 60)
     omega_max, omega_min, step, resolution = (opts[k] for k in ("omega_max", "omega_min",
                                                                 "step", "resolution"))
     step_min = min(resolution / 8, step) if step_min is None else float(step_min)
+    max_step = opts.get("max_step", step)
     settings = ContinuationSettings(omega_max=omega_max, omega_min=omega_min, step=step,
                                     step_min=step_min, resolution=float(resolution), rule=rule,
-                                    max_points=int(max_points))
+                                    max_points=int(max_points), max_step=float(max_step))
     kw = {"control": control, "describe_orbit": False}
     if rtol is not None:
         kw["rtol"] = rtol

@@ -331,11 +331,12 @@ def default_omega_max(params) -> float:
 
 def check_search(params, model_name, *, control=None, omega_max=None, omega_min=None, step=None,
                  resolution=0.01, rtol=None, atol=None, rule=None, step_min=None,
-                 max_points=None) -> dict:
+                 max_points=None, max_step=None) -> dict:
     """Validate a call of :func:`frontal.analysis.search.min_stride_frequency` (raises ``ValueError``).
 
     Returns the scan options with their defaults filled in. ``rule``,
-    ``step_min`` and ``max_points`` are checked when given.
+    ``step_min``, ``max_points`` and ``max_step`` (between ``step`` and the
+    scanned span) are checked when given.
     """
     model_params(params)
     m = model(model_name)
@@ -351,6 +352,9 @@ def check_search(params, model_name, *, control=None, omega_max=None, omega_min=
                                  MIN_RELATIVE_RESOLUTION * out["omega_max"], out["step"])
     if max_points is not None:
         out["max_points"] = integer("max_points", max_points, 1, MAX_POINTS)
+    if max_step is not None:
+        out["max_step"] = number("max_step", max_step, out["step"],
+                                 max(out["step"], out["omega_max"] - out["omega_min"]))
     return out
 
 
