@@ -255,6 +255,10 @@ MAX_RESIDUAL = 1e-5
 stagnation, whatever the tolerances: a noise floor above it means the
 integrator cannot resolve the cycle (a millimetre-scale sway)."""
 
+STALL_ITERATIONS = 6
+"""Newton gives up when this many iterations in a row have not halved the residual
+(above the noise floor): no solution is near, or DP - I is nearly singular there."""
+
 MAX_EVENT_TRIALS = 12
 """Newton gives up after this many trial points that were not walking steps."""
 
@@ -426,7 +430,9 @@ def newton(P, x0, tol=None, max_iter=40, J0=None, jac=None):
     NewtonOutcome
         Unpacks to ``(x, residual, status, iterations, J)``; ``J`` is the last
         Jacobian of P used (Broyden-updated along the accepted steps). Stops on the residual, or on stagnation (a full
-        Newton step shorter than the noise level).
+        Newton step shorter than the noise level); gives up when
+        :data:`STALL_ITERATIONS` iterations in a row have not halved the
+        residual above the noise floor.
     """
     jac = jac or _default_jac(P)
     x = np.array(x0, dtype=float)
@@ -444,8 +450,12 @@ def newton(P, x0, tol=None, max_iter=40, J0=None, jac=None):
     fresh = False
     it = 0
     stagnated = False
+    ref_res, ref_it = res, 0  # the residual to halve, and since when
+    was_slow = False
     while res > tol and it < max_iter:
         it += 1
+        if it - ref_it > STALL_ITERATIONS and res > STAGNATION * noise:
+            return NewtonOutcome(x, res, st.NO_CONVERGENCE, it, J, hist, trials, tol)
         if J is None:
             J, js = jac(x, fx)
             fresh = True
@@ -501,10 +511,15 @@ def newton(P, x0, tol=None, max_iter=40, J0=None, jac=None):
             J = J + np.outer((ft - fx) - J @ sx, sx) / ss
         x, fx, r, res = xt, ft, rt, rest
         hist.append(res)
-        if slow and not fresh:
+        if res <= 0.5 * ref_res:
+            ref_res, ref_it = res, it
+        # a slow step discards the chord matrix for a fresh Jacobian; near the
+        # noise floor one slow step may be noise, so only two in a row do
+        if slow and not fresh and not (floor and not was_slow):
             J = None
         else:
             fresh = False
+        was_slow = slow
     status = st.OK if (res <= tol or stagnated) else st.NO_CONVERGENCE
     return NewtonOutcome(x, res, status, it, J, hist, trials, tol)
 

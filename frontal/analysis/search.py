@@ -318,6 +318,12 @@ class _Branch:
         residual then falls like the step to the fourth power.
         """
         pts = seq[-PREDICTOR_POINTS:]
+        # a polynomial extrapolates well only about as far as its points are
+        # spaced: drop the order where the last orbits are crowded (a shortened
+        # step) against the step about to be taken
+        h = abs(om - seq[-1].omega)
+        while len(pts) > 2 and abs(pts[-1].omega - pts[0].omega) < 0.9 * (len(pts) - 1) * h:
+            pts = pts[1:]
         if len(pts) < 2:
             return seq[-1].state
         w = [r.omega for r in pts]
