@@ -6,6 +6,12 @@ geometry (torso position, swing-foot position) is written here once; the
 mass matrix M(q), the bias h(q, qd) (Coriolis, centrifugal and gravity,
 with M qdd + h = Q) and the energy follow by differentiation.
 
+For the exact Jacobian of the flow (:func:`frontal.dynamics.models.rigid.jac`)
+the same derivation also gives the first derivatives of M and h:
+``<model>_mass_matrix_grad`` returns (dm11/dl, dm12/dl, dm22/dl, dm11/dth,
+dm12/dth, dm22/dth) and ``<model>_bias_grad`` returns (dh1/dl, dh1/dth,
+dh1/dld, dh1/dthd, dh2/dl, dh2/dth, dh2/dld, dh2/dthd).
+
 ``python -m frontal.dynamics.derive`` writes ``frontal/dynamics/models/_eom.py``, the compiled
 (numba) form the engine uses. ``tests/test_derivation.py`` checks that the
 committed file equals a fresh derivation, and the energy tests check the
@@ -76,6 +82,17 @@ def lagrangian_terms(model: str):
     return M, h, sp.simplify(T), sp.simplify(V)
 
 
+def lagrangian_gradients(M, h):
+    """First derivatives of M (entries m11, m12, m22) by (l, th) and of h by (l, th, ld, thd).
+
+    Returns the two flat lists in the order documented in the module docstring.
+    """
+    m_entries = [M[0, 0], M[0, 1], M[1, 1]]
+    dM = [sp.simplify(sp.diff(e, s)) for s in (l, th) for e in m_entries]
+    dh = [sp.simplify(sp.diff(h[i], s)) for i in range(2) for s in (l, th, ld, thd)]
+    return dM, dh
+
+
 def _emit(name, args, exprs):
     """Python source for a numba function returning ``exprs`` (after CSE)."""
     repl, red = sp.cse(list(exprs), symbols=sp.numbered_symbols("x"))
@@ -111,6 +128,12 @@ def generate() -> str:
         chunks.append("")
         chunks.append(_emit(f"{model}_bias", ["l", "th", "ld", "thd", "m", "g", "rho", "d", "I"],
                             [h[0], h[1]]))
+        chunks.append("")
+        dM, dh = lagrangian_gradients(M, h)
+        chunks.append(_emit(f"{model}_mass_matrix_grad", ["l", "th", "m", "rho", "d", "I"], dM))
+        chunks.append("")
+        chunks.append(_emit(f"{model}_bias_grad",
+                            ["l", "th", "ld", "thd", "m", "g", "rho", "d", "I"], dh))
         chunks.append("")
         chunks.append(_emit(f"{model}_energy", ["l", "th", "ld", "thd", "m", "g", "rho", "d", "I"],
                             [T, V]))

@@ -37,6 +37,19 @@ def fixed_hip_bias(l, th, ld, thd, m, g, rho, d, I):
     return m*(-d*x0 + g*x1 - l*x0), m*(2*d*ld*thd - d*x2 - g*rho*x1 + 2*l*ld*thd - l*x2)
 
 @njit(cache=True, fastmath=False)
+def fixed_hip_mass_matrix_grad(l, th, m, rho, d, I):
+    return 0, 0, 2*m*(d + l), 0, 0, 0
+
+@njit(cache=True, fastmath=False)
+def fixed_hip_bias_grad(l, th, ld, thd, m, g, rho, d, I):
+    x0 = sin(th)
+    x1 = g*x0
+    x2 = m*(d + l)
+    x3 = 2*thd*x2
+    x4 = cos(th)
+    return -m*thd**2, -m*x1, 0, -x3, m*(2*ld*thd - x1), g*m*(-d*x4 - l*x4 + rho*x0), x3, 2*ld*x2
+
+@njit(cache=True, fastmath=False)
 def fixed_hip_energy(l, th, ld, thd, m, g, rho, d, I):
     x0 = thd**2
     x1 = cos(th)
@@ -67,6 +80,17 @@ def fixed_ankle_bias(l, th, ld, thd, m, g, rho, d, I):
     x0 = cos(th)
     x1 = sin(th)
     return m*(g - thd**2*(d*x0 + rho*x1)), g*m*(-d*x1 + rho*x0)
+
+@njit(cache=True, fastmath=False)
+def fixed_ankle_mass_matrix_grad(l, th, m, rho, d, I):
+    return 0, 0, 0, 0, -m*(d*cos(th) + rho*sin(th)), 0
+
+@njit(cache=True, fastmath=False)
+def fixed_ankle_bias_grad(l, th, ld, thd, m, g, rho, d, I):
+    x0 = sin(th)
+    x1 = cos(th)
+    x2 = m*(d*x1 + rho*x0)
+    return 0, m*thd**2*(d*x0 - rho*x1), 0, -2*thd*x2, 0, -g*x2, 0, 0
 
 @njit(cache=True, fastmath=False)
 def fixed_ankle_energy(l, th, ld, thd, m, g, rho, d, I):
