@@ -14,7 +14,9 @@ double support (phase 1)
     fixed hip, vertically for the fixed ankle); l_2 is the leading leg.
 
 Equations of motion come from :mod:`frontal.dynamics.derive` (generated into
-:mod:`frontal.dynamics.models._eom`). The stance clock is phi = t/T + psi, the swing
+:mod:`frontal.dynamics.models._eom`), and so do the derivatives of M and h
+behind :func:`jac`, the exact df/dy of :func:`rhs` used by the variational
+equations. The stance clock is phi = t/T + psi, the swing
 clock phi + 1/2.
 """
 from __future__ import annotations
@@ -28,9 +30,10 @@ from .. import status as st
 from ..gait import neutral_length
 from ..layout import (P_B, P_D, P_FALL, P_G, P_I, P_K, P_KD_ST, P_KP_ST, P_M, P_RHO, P_T,
                       P_VARIANT)
-from ._eom import (fixed_ankle_bias, fixed_ankle_energy, fixed_ankle_kinematics,
-                   fixed_ankle_mass_matrix, fixed_ankle_points, fixed_hip_bias,
-                   fixed_hip_energy, fixed_hip_kinematics, fixed_hip_mass_matrix,
+from ._eom import (fixed_ankle_bias, fixed_ankle_bias_grad, fixed_ankle_energy,
+                   fixed_ankle_kinematics, fixed_ankle_mass_matrix, fixed_ankle_mass_matrix_grad,
+                   fixed_ankle_points, fixed_hip_bias, fixed_hip_bias_grad, fixed_hip_energy,
+                   fixed_hip_kinematics, fixed_hip_mass_matrix, fixed_hip_mass_matrix_grad,
                    fixed_hip_points)
 
 SS, DS = 0, 1
@@ -56,6 +59,22 @@ def _bias(l, th, ld, thd, p):
     if p[P_VARIANT] == FIXED_HIP:
         return fixed_hip_bias(l, th, ld, thd, p[P_M], p[P_G], p[P_RHO], p[P_D], p[P_I])
     return fixed_ankle_bias(l, th, ld, thd, p[P_M], p[P_G], p[P_RHO], p[P_D], p[P_I])
+
+
+@njit(cache=True)
+def _mass_grad(l, th, p):
+    """(dm11, dm12, dm22)/dl, then /dth."""
+    if p[P_VARIANT] == FIXED_HIP:
+        return fixed_hip_mass_matrix_grad(l, th, p[P_M], p[P_RHO], p[P_D], p[P_I])
+    return fixed_ankle_mass_matrix_grad(l, th, p[P_M], p[P_RHO], p[P_D], p[P_I])
+
+
+@njit(cache=True)
+def _bias_grad(l, th, ld, thd, p):
+    """dh1/d(l, th, ld, thd), then dh2/d(l, th, ld, thd)."""
+    if p[P_VARIANT] == FIXED_HIP:
+        return fixed_hip_bias_grad(l, th, ld, thd, p[P_M], p[P_G], p[P_RHO], p[P_D], p[P_I])
+    return fixed_ankle_bias_grad(l, th, ld, thd, p[P_M], p[P_G], p[P_RHO], p[P_D], p[P_I])
 
 
 @njit(cache=True)
@@ -108,6 +127,73 @@ def rhs(phase, t, y, psi, p, dy):
         dy[2] = (F + F2 - h1) / m11
         dy[3] = 0.0
         dy[4] = ld
+
+
+@njit(cache=True)
+def jac(phase, t, y, psi, p, A):
+    """Fill ``A`` (5 x 5) with the exact df/dy of :func:`rhs`, A[i, j] = d dy[i] / d y[j].
+
+    The neutral lengths depend on the clock only, so dF/dl = -k, dF/dl_dot = -b
+    (and the same for the second leg in its own length). In single support
+    [l_ddot, theta_ddot] = M^-1 r with r = [F - h1, tau - h2], so
+    d(M^-1 r) = M^-1 (dr - dM M^-1 r).
+    """
+    k = p[P_K]
+    b = p[P_B]
+    l, th, ld, thd = y[0], y[1], y[2], y[3]
+    for i in range(5):
+        for j in range(5):
+            A[i, j] = 0.0
+    A[0, 2] = 1.0
+    if phase == SS:
+        phi = t / p[P_T] + psi
+        F = leg_force(phi, l, ld, p)
+        m11, m12, m22 = _mass(l, th, p)
+        h1, h2 = _bias(l, th, ld, thd, p)
+        dm11_l, dm12_l, dm22_l, dm11_th, dm12_th, dm22_th = _mass_grad(l, th, p)
+        h1_l, h1_th, h1_ld, h1_thd, h2_l, h2_th, h2_ld, h2_thd = _bias_grad(l, th, ld, thd, p)
+        kp = p[P_KP_ST]
+        kd = p[P_KD_ST]
+        r1 = F - h1
+        r2 = -kp * th - kd * thd - h2
+        det = m11 * m22 - m12 * m12
+        a1 = (m22 * r1 - m12 * r2) / det
+        a2 = (m11 * r2 - m12 * r1) / det
+        # dr - dM a, column by column (l, th, ld, thd; l_sw does not enter)
+        c1_l = -k - h1_l - (dm11_l * a1 + dm12_l * a2)
+        c2_l = -h2_l - (dm12_l * a1 + dm22_l * a2)
+        c1_th = -h1_th - (dm11_th * a1 + dm12_th * a2)
+        c2_th = -kp - h2_th - (dm12_th * a1 + dm22_th * a2)
+        c1_ld = -b - h1_ld
+        c2_ld = -h2_ld
+        c1_thd = -h1_thd
+        c2_thd = -kd - h2_thd
+        A[2, 0] = (m22 * c1_l - m12 * c2_l) / det
+        A[3, 0] = (m11 * c2_l - m12 * c1_l) / det
+        A[2, 1] = (m22 * c1_th - m12 * c2_th) / det
+        A[3, 1] = (m11 * c2_th - m12 * c1_th) / det
+        A[2, 2] = (m22 * c1_ld - m12 * c2_ld) / det
+        A[3, 2] = (m11 * c2_ld - m12 * c1_ld) / det
+        A[2, 3] = (m22 * c1_thd - m12 * c2_thd) / det
+        A[3, 3] = (m11 * c2_thd - m12 * c1_thd) / det
+        A[1, 3] = 1.0
+        if b > 0.0:
+            A[4, 4] = -k / b  # swing_rate
+    else:
+        # l_ddot = (F + F2 - h1(l, th, l_dot, 0)) / m11(l, th), F2 = F2(l_2, l_dot)
+        phi = t / p[P_T] + psi
+        F = leg_force(phi, l, ld, p)
+        F2 = leg_force(phi + 0.5, y[4], ld, p)
+        m11, _, _ = _mass(l, th, p)
+        h1, _ = _bias(l, th, ld, 0.0, p)
+        dm11_l, _, _, dm11_th, _, _ = _mass_grad(l, th, p)
+        h1_l, h1_th, h1_ld, _, _, _, _, _ = _bias_grad(l, th, ld, 0.0, p)
+        a1 = (F + F2 - h1) / m11
+        A[2, 0] = (-k - h1_l - dm11_l * a1) / m11
+        A[2, 1] = (-h1_th - dm11_th * a1) / m11
+        A[2, 2] = (-2.0 * b - h1_ld) / m11
+        A[2, 4] = -k / m11
+        A[4, 2] = 1.0
 
 
 @njit(cache=True)

@@ -1,0 +1,89 @@
+"""The rigid models' exact df/dy (``rigid.jac``) and the variational equations built on it."""
+import numpy as np
+import pytest
+
+from frontal import BENCHMARK
+from frontal.analysis.orbits import MapContext
+from frontal.dynamics.layout import P_B, P_K, P_KD_ST, P_KP_ST, P_T
+from frontal.dynamics.models import rigid
+
+MODELS = ["fixed_hip", "fixed_ankle"]
+CONTROLS = {"passive": None, "pd": {"kp": 150.0, "kd": 30.0}}
+DAMPING = {"damped": BENCHMARK, "undamped": BENCHMARK.replace(damping_ratio=0.0)}
+
+
+def _p(model, control, damping):
+    p = MapContext.build(DAMPING[damping], model, 20.0, control=CONTROLS[control]).p
+    # the cases are what they say they are
+    assert (p[P_B] > 0) == (damping == "damped")
+    assert (p[P_KP_ST] > 0 and p[P_KD_ST] > 0) == (control == "pd")
+    return p
+
+
+def _states(phase, n=40, seed=0):
+    """States near walking ones (l ~ 0.85 m, tilt ~0.1 rad), times all over the stride."""
+    rng = np.random.default_rng(seed + phase)
+    for _ in range(n):
+        y = np.array([0.85, 0.0, 0.0, 0.0, 0.8]) + rng.normal(0.0, [0.05, 0.15, 0.4, 0.8, 0.05])
+        if phase == rigid.DS:
+            y[3] = 0.0
+        yield y, rng.uniform(0.0, 1.0), float(rng.choice([0.0, 0.5]))
+
+
+def _rhs(phase, t, y, psi, p):
+    dy = np.empty(5)
+    rigid.rhs(phase, t, y, psi, p, dy)
+    return dy
+
+
+def _central(phase, t, y, psi, p, rel=1e-5):
+    A = np.empty((5, 5))
+    for j in range(5):
+        h = rel * max(1.0, abs(y[j]))
+        a, b = y.copy(), y.copy()
+        a[j] += h
+        b[j] -= h
+        A[:, j] = (_rhs(phase, t, a, psi, p) - _rhs(phase, t, b, psi, p)) / (2 * h)
+    return A
+
+
+def _jac(phase, t, y, psi, p):
+    A = np.full((5, 5), np.nan)  # jac must fill every entry (the engine hands it stale memory)
+    rigid.jac(phase, t, y, psi, p, A)
+    return A
+
+
+@pytest.mark.parametrize("damping", list(DAMPING))
+@pytest.mark.parametrize("control", list(CONTROLS))
+@pytest.mark.parametrize("phase", [rigid.SS, rigid.DS])
+@pytest.mark.parametrize("model", MODELS)
+def test_jac_equals_central_differences_of_rhs(model, phase, control, damping):
+    p = _p(model, control, damping)
+    worst = 0.0
+    for y, u, psi in _states(phase):
+        t = u * p[P_T]
+        A = _jac(phase, t, y, psi, p)
+        A_fd = _central(phase, t, y, psi, p)
+        assert np.all(np.isfinite(A))
+        worst = max(worst, float(np.max(np.abs(A - A_fd) / (1.0 + np.abs(A_fd)))))
+    # central differences at 1e-5 are good to ~1e-9 here; a wrong sign or a
+    # missing term (gains, damping, dM, dh) is larger than 1e-3
+    assert worst < 1e-6
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_jac_swing_leg_and_frozen_tilt_entries(model):
+    """Entries fixed by the structure: the swing-leg rate -k/b (0 without damping),
+    the frozen tilt in double support, the kinematic rows."""
+    y, t, psi = np.array([0.86, 0.1, 0.2, -0.3, 0.81]), 0.05, 0.0
+    for damping in DAMPING:
+        p = _p(model, "pd", damping)
+        A = _jac(rigid.SS, t, y, psi, p)
+        k, b = p[P_K], p[P_B]
+        assert A[4, 4] == (-k / b if b > 0 else 0.0)
+        assert np.array_equal(A[0], [0, 0, 1, 0, 0]) and np.array_equal(A[1], [0, 0, 0, 1, 0])
+        assert np.all(A[2:4, 4] == 0.0)  # the swing leg does not act on the body
+        D = _jac(rigid.DS, t, y, psi, p)
+        assert np.all(D[[1, 3]] == 0.0) and np.all(D[:, 3] == 0.0)
+        assert np.array_equal(D[4], [0, 0, 1, 0, 0])
+        assert D[2, 4] == pytest.approx(-k / p[0])  # the leading leg's spring on the body
