@@ -2,10 +2,11 @@
 import numpy as np
 import pytest
 
+import frontal.analysis.orbits as O
 from frontal import BENCHMARK
-from frontal.analysis.orbits import MapContext
+from frontal.analysis.orbits import MapContext, periodic_orbit
 from frontal.dynamics.layout import P_B, P_K, P_KD_ST, P_KP_ST, P_T
-from frontal.dynamics.models import rigid
+from frontal.dynamics.models import _engine_rigid, rigid
 
 MODELS = ["fixed_hip", "fixed_ankle"]
 CONTROLS = {"passive": None, "pd": {"kp": 150.0, "kd": 30.0}}
@@ -87,3 +88,40 @@ def test_jac_swing_leg_and_frozen_tilt_entries(model):
         assert np.all(D[[1, 3]] == 0.0) and np.all(D[:, 3] == 0.0)
         assert np.array_equal(D[4], [0, 0, 1, 0, 0])
         assert D[2, 4] == pytest.approx(-k / p[0])  # the leading leg's spring on the body
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_variational_rhs_is_f_and_A_phi(model):
+    """The engine's allocation-free variational rhs (A built in place) gives [f, A Phi]."""
+    p = _p(model, "pd", "damped")
+    rng = np.random.default_rng(3)
+    for phase in (rigid.SS, rigid.DS):
+        for y, u, psi in _states(phase, n=5):
+            t = u * p[P_T]
+            Phi = rng.normal(size=(5, 5))
+            ya = np.concatenate([y, Phi.ravel()])
+            dya = np.full(30, np.nan)
+            _engine_rigid.var_rhs(phase, t, ya, psi, p, dya)
+            assert np.array_equal(dya[:5], _rhs(phase, t, y, psi, p))
+            A = _jac(phase, t, y, psi, p)
+            np.testing.assert_allclose(dya[5:].reshape(5, 5), A @ Phi, rtol=1e-12, atol=1e-12)
+            assert np.array_equal(ya[5:], Phi.ravel())  # the input is left alone
+
+
+@pytest.mark.parametrize("model,omega", [("fixed_hip", 20.0), ("fixed_ankle", 20.0)])
+def test_controlled_variational_jacobian_agrees_with_finite_differences(model, omega):
+    control = CONTROLS["pd"]
+    r = periodic_orbit(BENCHMARK, model, omega, control=control, jacobian="variational")
+    assert r.exists
+    ctx = MapContext.build(BENCHMARK, model, omega, control=control, rtol=1e-12, atol=1e-14)
+    J_var = O.jacobian_variational(ctx, r.state)
+    errs = []
+    for step in (1e-2, 1e-3, 1e-4):
+        old = O.FD_STEP
+        O.FD_STEP = step
+        try:
+            errs.append(np.max(np.abs(O.jacobian_fd(ctx, r.state, central=True) - J_var)))
+        finally:
+            O.FD_STEP = old
+    assert errs[1] < errs[0] and errs[2] < errs[1]
+    assert errs[2] < 1e-6

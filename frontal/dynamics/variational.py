@@ -7,15 +7,22 @@ matrix (Aizerman & Gantmacher; Hiskens & Pai 2000)
 
     S = R_y + (f+ - R_y f- - R_t) g_y / (g_y f- + g_t),
 
-which accounts for the event time moving with the initial state. A, g_y,
-R_y and R_t are differences of the model's *algebraic* functions (no integration
-inside: A by forward differences at sqrt(eps), error ~1e-8; the event terms by
-central ones, error ~1e-10), unlike finite differences
-of the whole flow, whose error is set by the integrator tolerance.
+which accounts for the event time moving with the initial state.
 
-These functions take the model's ``rhs, guards, reset`` as their first
-arguments; :mod:`frontal.dynamics.engine` generates copies bound to each model so
-that numba can cache them.
+A comes from the model itself when it offers ``jac(phase, t, y, psi, p, A)``,
+the exact df/dy (the rigid models, :func:`frontal.dynamics.models.rigid.jac`):
+:func:`var_rhs_exact` then costs one ``rhs`` and one ``jac`` call per stage and
+allocates nothing. Otherwise (the extended model) :func:`var_rhs` forms A by
+forward differences of ``rhs`` at sqrt(eps) (n + 1 calls, error ~1e-8). g_y,
+R_y and R_t are always central differences of the model's guards and reset
+(error ~1e-10). All of these differentiate the model's *algebraic* functions
+(no integration inside), unlike finite differences of the whole flow, whose
+error is set by the integrator tolerance.
+
+These functions take the model's ``rhs, guards, reset`` (and ``jac``) as their
+first arguments; :mod:`frontal.dynamics.engine` generates copies bound to each
+model so that numba can cache them, with :func:`var_rhs_exact` in place of
+:func:`var_rhs` for models that define ``jac``.
 """
 from __future__ import annotations
 
@@ -60,6 +67,25 @@ def var_rhs(rhs, phase, t, ya, psi, p, dya):
             for k in range(n):
                 acc += A[i, k] * ya[n + k * n + j]
             dya[n + i * n + j] = acc
+
+
+@njit(cache=True)
+def var_rhs_exact(rhs, jac, phase, t, ya, psi, p, dya):
+    n = _dim(ya.shape[0])
+    # A is written into the tail of dya (a view, no allocation); row i of
+    # A Phi then overwrites row i of A, so that row is first copied to the head
+    # of dya, which receives f(y) last
+    A = dya[n:].reshape((n, n))
+    jac(phase, t, ya[:n], psi, p, A)
+    for i in range(n):
+        for k in range(n):
+            dya[k] = A[i, k]
+        for j in range(n):
+            acc = 0.0
+            for k in range(n):
+                acc += dya[k] * ya[n + k * n + j]
+            dya[n + i * n + j] = acc
+    rhs(phase, t, ya[:n], psi, p, dya[:n])
 
 
 @njit(cache=True)
