@@ -219,17 +219,22 @@ def var_rhs(phase, t, ya, psi, p, dya):
     n = _dim(ya.shape[0])
     # A is written into the tail of dya (a view, no allocation); row i of
     # A Phi then overwrites row i of A, so that row is first copied to the head
-    # of dya, which receives f(y) last
+    # of dya, which receives f(y) last. A is mostly zeros (kinematic rows, the
+    # swing leg): their terms are skipped.
     A = dya[n:].reshape((n, n))
     _jac(phase, t, ya[:n], psi, p, A)
     for i in range(n):
         for k in range(n):
             dya[k] = A[i, k]
+        row = n + i * n
         for j in range(n):
-            acc = 0.0
-            for k in range(n):
-                acc += dya[k] * ya[n + k * n + j]
-            dya[n + i * n + j] = acc
+            dya[row + j] = 0.0
+        for k in range(n):
+            a = dya[k]
+            if a != 0.0:
+                col = n + k * n
+                for j in range(n):
+                    dya[row + j] += a * ya[col + j]
     _rhs(phase, t, ya[:n], psi, p, dya[:n])
 
 
