@@ -10,11 +10,15 @@ Targets (one core, BENCHMARK parameters):
 1. fixed-hip ``min_stride_frequency`` (omega_s,min to 0.01 rad/s) under 20 ms;
 2. extended-model ``min_stride_frequency`` under 0.3 s, one Poincare map under 0.5 ms;
 3. full recompute of every chapter under 3 minutes on 2 cores. This one is
-   *not* rerun: it is read from the run times the caches recorded
-   (``runtime_s`` in ``data/*.json``, each written when that study was last
-   recomputed, possibly by older code; their dates and commits are summarised).
-   The serial sum is an upper bound of a 2-core run; half of it (or the
-   longest single study, whichever is larger) is the best a 2-core run can do.
+   *not* rerun (it takes minutes and rewrites ``data/``): it is the wall time
+   that the last ``python -m frontal reproduce --recompute`` of every chapter
+   recorded in ``book/run_times.json`` (with its date, how many chapters ran
+   at a time and on how many cores). The run times the caches recorded
+   (``runtime_s`` in ``data/*.json``) are summarised for information.
+
+An opt-in variant is printed for information: the search with
+``max_step = 4 step`` (steps grow where the largest multiplier is far from 1;
+it can miss a band narrower than the step).
 
 Each measured value is printed with the limit, met/not, the ratio to the
 earlier figures (:data:`PREVIOUS`) and, where it applies,
@@ -44,11 +48,17 @@ from frontal.analysis import search as _search  # noqa: E402
 from frontal.analysis.orbits import MapContext  # noqa: E402
 from frontal.analysis.reference import ReferenceMap, reference_min_stride_frequency  # noqa: E402
 from frontal.analysis.search import min_stride_frequency  # noqa: E402
+from frontal.book.reproduce import ALL_CHAPTERS  # noqa: E402
+from frontal.dynamics.validation import default_omega_max, search_options  # noqa: E402
+from frontal.book.rerun import run_times  # noqa: E402
 
 from bench_core import fmt_t  # noqa: E402  (benchmarks/ is the script's directory)
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 OMEGA = 20.0
+BENCHMARK_STEP = search_options(omega_max=default_omega_max(BENCHMARK), omega_min=None,
+                                step=None, resolution=0.01)["step"]
+"""The search's default continuation step at the benchmark parameters (rad/s)."""
 
 TARGETS = {
     "fixed_hip_search": 0.020,
@@ -107,11 +117,21 @@ def map_costs(model, repeat, repeat_ref):
     return t_e, t_r
 
 
-def search_cost(model, repeat):
-    min_stride_frequency(BENCHMARK, model)  # warm (numba, seeds)
+def search_cost(model, repeat, **kw):
+    min_stride_frequency(BENCHMARK, model, **kw)  # warm (numba, seeds)
     t, (res, n_solves) = best_cpu(
-        lambda: count_solves(lambda: min_stride_frequency(BENCHMARK, model)), repeat)
+        lambda: count_solves(lambda: min_stride_frequency(BENCHMARK, model, **kw)), repeat)
     return t, res, n_solves
+
+
+def adaptive_row(model, repeat, default):
+    """The opt-in adaptive walk (max_step = 4 step), against the default search."""
+    step = BENCHMARK_STEP
+    t, res, n = search_cost(model, repeat, max_step=4 * step)
+    same = "same bands" if res.bands_text() == default.bands_text() else \
+        f"bands differ: {res.bands_text()} vs {default.bands_text()}"
+    return [f"{model} search, max_step = 4 step (info)", fmt_t(t), "-", "-", "-", "-",
+            f"{res.nmaps} maps, {n} solves, omega_min {res.omega:.4f}; {same}"]
 
 
 def recompute_record():
@@ -182,7 +202,23 @@ def main(argv=None):
                  verdict(ex_map, TARGETS["extended_map"]),
                  f"{PREVIOUS['extended_map'] / ex_map:.2f}x",
                  f"{ex_map_ref / ex_map:.0f}x faster (measured)", "one map on the 20 rad/s cycle"])
-    # recompute, from the caches
+    rows.append(adaptive_row("fixed_hip", args.repeat, fh_res))
+    rows.append(adaptive_row("extended", 3, ex_res))
+    # recompute: the wall time of the last full `reproduce --recompute`
+    whole = run_times(ALL_CHAPTERS).get("recompute")
+    if whole:
+        wall = float(whole["seconds"])
+        rows.append(["full recompute (last run)", fmt_t(wall) + " wall",
+                     "< " + fmt_t(TARGETS["recompute"]) + " on 2 cores",
+                     verdict(wall, TARGETS["recompute"]),
+                     f"{PREVIOUS['recompute'] / wall:.2f}x", "-",
+                     f"python -m frontal reproduce --recompute on {whole.get('date', '?')}, "
+                     f"{whole.get('jobs', '?')} chapters at a time, {whole.get('cores', '?')} "
+                     "cores (book/run_times.json)"])
+    else:
+        rows.append(["full recompute (last run)", "-", "< " + fmt_t(TARGETS["recompute"]),
+                     "unknown (no whole run recorded)", "-", "-", ""])
+    # the studies' own recorded times, for information
     rec = recompute_record()
     if rec:
         serial = sum(r[1] for r in rec)
@@ -190,15 +226,10 @@ def main(argv=None):
         two_core = max(serial / 2, longest[1])
         dates = sorted(r[2] for r in rec)
         commits = sorted({r[3] for r in rec})
-        rows.append(["full recompute (recorded)", fmt_t(serial) + " serial",
-                     "< " + fmt_t(TARGETS["recompute"]) + " on 2 cores",
-                     verdict(two_core, TARGETS["recompute"]) + f" (2-core bound {fmt_t(two_core)})",
-                     f"{PREVIOUS['recompute'] / two_core:.2f}x (2-core bound)", "-",
-                     f"{len(rec)} studies, longest {longest[0]} {fmt_t(longest[1])}; recorded "
+        rows.append(["studies inside it (info)", fmt_t(serial) + " summed", "-", "-", "-", "-",
+                     f"{len(rec)} studies, longest {longest[0]} {fmt_t(longest[1])}, "
+                     f"2-core lower bound {fmt_t(two_core)}; recorded "
                      f"{dates[0][:16]} .. {dates[-1][:16]} by {len(commits)} commit(s)"])
-    else:
-        rows.append(["full recompute (recorded)", "-", "< 3.0 min", "unknown (no data/*.json)",
-                     "-", "-", ""])
     headers = ["target", "measured", "limit", "verdict", "speed-up vs earlier (earlier/now)",
                "vs SciPy reference", "notes"]
     widths = [max(len(str(h)), *(len(str(r[i])) for r in rows)) for i, h in enumerate(headers)]

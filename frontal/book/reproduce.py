@@ -33,6 +33,9 @@ from .rerun import record_run_time
 
 ROOT = Path(__file__).resolve().parents[2]
 
+ALL_CHAPTERS = "all_chapters"
+"""Key of a whole run's wall time in ``book/run_times.json``."""
+
 
 def chapters(root: Path = ROOT) -> list[Path]:
     """Notebook chapters in ``_toc.yml`` order (root first)."""
@@ -358,12 +361,16 @@ def main(argv=None) -> int:
     except RuntimeError as exc:
         print(f"[reproduce] {exc}", file=sys.stderr, flush=True)
         return 1
-    print(f"[reproduce] {len(times)} chapters in {time.perf_counter() - t0:.0f} s "
-          f"({a.jobs} at a time)", flush=True)
+    total = time.perf_counter() - t0
+    print(f"[reproduce] {len(times)} chapters in {total:.0f} s ({a.jobs} at a time)", flush=True)
     mode = "quick" if a.quick else "recompute" if a.recompute else "cached"
     for nb, dt in times.items():
         # the chapters' rerun boxes quote these wall times (book/run_times.json)
         record_run_time(nb.stem, mode, dt)
+    if not a.chapter:  # every chapter: the whole run's wall time (benchmarks/bench_targets.py)
+        record_run_time(ALL_CHAPTERS, mode, total,
+                        extra={"jobs": a.jobs, "cores": len(os.sched_getaffinity(0))
+                               if hasattr(os, "sched_getaffinity") else os.cpu_count()})
     if a.no_build:
         return 0
     print("[reproduce] jupyter-book build .", flush=True)

@@ -38,8 +38,12 @@ def _duration(s: float) -> str:
     return f"{s / 3600:.1f} h"
 
 
-def record_run_time(chapter: str, mode: str, seconds: float, path: Path | None = None) -> None:
-    """Store the wall time of one chapter run (``mode``: ``"quick"``, ``"cached"`` or ``"recompute"``)."""
+def record_run_time(chapter: str, mode: str, seconds: float, path: Path | None = None,
+                    extra: dict | None = None) -> None:
+    """Store the wall time of one chapter run (``mode``: ``"quick"``, ``"cached"`` or ``"recompute"``).
+
+    ``extra``: more fields stored with it (e.g. how many chapters ran at a time).
+    """
     if mode not in ("quick", "cached", "recompute"):
         raise ValueError(f"mode must be 'quick', 'cached' or 'recompute', got {mode!r}")
     path = Path(path or RUN_TIMES)
@@ -49,7 +53,7 @@ def record_run_time(chapter: str, mode: str, seconds: float, path: Path | None =
         times = {}
     times.setdefault(chapter, {})[mode] = {
         "seconds": round(float(seconds), 1),
-        "date": _dt.datetime.now(_dt.timezone.utc).date().isoformat()}
+        "date": _dt.datetime.now(_dt.timezone.utc).date().isoformat(), **(extra or {})}
     path.write_text(json.dumps(dict(sorted(times.items())), indent=1, ensure_ascii=False) + "\n")
 
 
