@@ -58,7 +58,7 @@ class ContinuationSettings:
         Step floor (rad/s): a branch end is located to this width; far below
         ``resolution`` by default (``resolution / 8``).
     resolution : float
-        Width to which stability edges are bisected (rad/s).
+        Width to which stability edges are bracketed (rad/s).
     rule : {"lowest", "first"}
         omega_s,min is the lower edge of the lowest stable band (default) or of
         the first band met on the way down (the earlier baseline).

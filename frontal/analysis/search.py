@@ -1,16 +1,21 @@
 """Minimum stride frequency (continuation in omega_s) and minimum hip width (bisection).
 
 The cycle is followed from a high stride frequency downwards, each solve
-warm-started from a secant predictor through the two previous orbits, with
-adaptive steps (floor far below the resolution). A failed step is retried by
+warm-started from a polynomial predictor through the last orbits (cubic
+through four) and the last two exact Jacobians extrapolated as Newton's chord
+matrix, with steps of at most ``step`` (shortened near a vanishing margin or
+after a failure, floor far below the resolution; ``max_step`` lets them grow
+where the largest multiplier is far from 1). A failed step is retried by
 other routes (fresh variational Jacobian from the last orbit, finite
 differences with margin-aware probes, plain iteration of the map, Nelder-Mead
 for the small models) and, where a real multiplier approaches +1, by
 pseudo-arclength continuation in (state, omega), which follows a fold around.
 The branch's end is named by what ends it: the event margin that vanishes
 (grazing, fall), a fold, the end of the scan, or, only when every route
-failed, a solver failure. Stability edges are bisected between two orbits that
-exist, and named by the multiplier that crossed (flip, fold, torus).
+failed, a solver failure. Stability edges are located between two orbits that
+exist, where the largest multiplier interpolated through the orbits around
+them crosses 1 (about three solves per edge; bisection when that stalls), and
+named by the multiplier that crossed (flip, fold, torus).
 
 omega_s,min is the lower edge of the lowest stable band on the followed branch
 (``rule="lowest"``); ``rule="first"`` keeps the earlier baseline, the lower
@@ -714,7 +719,7 @@ def min_stride_frequency(params: ModelParams, model="fixed_hip", control=None,
         miss a band narrower than the step whose multiplier curve rises
         sharply from far below 1 (the extended benchmark has one, 0.08 rad/s wide).
     resolution : float
-        Width to which stability edges are bisected (rad/s), default 0.01.
+        Width to which stability edges are bracketed (rad/s), default 0.01.
     step_min : float, optional
         Step floor (rad/s) to which a branch end is located; default
         ``resolution / 8``.
