@@ -187,9 +187,13 @@ class OrbitResult:
 
     @property
     def max_multiplier(self) -> float:
-        if self.multipliers is None or len(self.multipliers) == 0:
-            return float("nan")
-        return float(np.max(np.abs(self.multipliers)))
+        mu = self.multipliers
+        memo = self.__dict__.get("_max_mu")
+        if memo is not None and memo[0] is mu:  # searches ask for it many times
+            return memo[1]
+        v = float("nan") if mu is None or len(mu) == 0 else float(np.max(np.abs(mu)))
+        self.__dict__["_max_mu"] = (mu, v)
+        return v
 
     @property
     def stable(self) -> bool:

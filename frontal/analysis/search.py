@@ -1,8 +1,8 @@
 """Minimum stride frequency (continuation in omega_s) and minimum hip width (bisection).
 
 The cycle is followed from a high stride frequency downwards, each solve
-warm-started from a polynomial predictor through the last orbits (cubic
-through four) and the last two exact Jacobians extrapolated as Newton's chord
+warm-started from a polynomial predictor through the last orbits (quartic
+through five) and the last two exact Jacobians extrapolated as Newton's chord
 matrix, with steps of at most ``step`` (shortened near a vanishing margin or
 after a failure, floor far below the resolution; ``max_step`` lets them grow
 where the largest multiplier is far from 1). A failed step is retried by
@@ -212,8 +212,8 @@ MAX_JUMPS = 4
 """Steps per walk shortened to land just before a margin's predicted zero."""
 
 
-PREDICTOR_POINTS = 4
-"""Orbits the walk's predictor extrapolates through (a cubic)."""
+PREDICTOR_POINTS = 5
+"""Orbits the walk's predictor extrapolates through (a quartic)."""
 
 
 class _Branch:
@@ -318,9 +318,10 @@ class _Branch:
     def predictor(self, seq, om):
         """Extrapolated state at ``om``: the polynomial through the last orbits.
 
-        Cubic through the last four orbits of the walk (quadratic through
-        three, linear through two): along a smooth branch the first Newton
-        residual then falls like the step to the fourth power.
+        Through the last :data:`PREDICTOR_POINTS` orbits of the walk (fewer
+        at its start): along a smooth branch the first Newton residual then
+        falls like the step to the fifth power, and one chord iteration
+        usually reaches the map's noise.
         """
         pts = seq[-PREDICTOR_POINTS:]
         # a polynomial extrapolates well only about as far as its points are
