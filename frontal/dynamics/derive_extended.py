@@ -175,6 +175,26 @@ def reduced_terms():
     return M, h, P, Pd, f2, J2, J2d
 
 
+A5 = sp.Matrix(sp.symbols("a0:5", real=True))
+MU2 = sp.Matrix(sp.symbols("mu0 mu1", real=True))
+
+
+def reduced_jacobian_terms(M, h, J2, J2d):
+    """First derivatives for the exact df/dy (:func:`frontal.dynamics.models.extended.jac`).
+
+    With ``a`` standing for the accelerations zdd and ``mu`` for the leading
+    foot's force (both held fixed while differentiating):
+    ``D_z = d(M_r a + h_r)/dz``, ``D_zd = dh_r/dzd`` (5x5 each; the mass
+    matrix depends on z only), ``F_z = d(J2_r^T mu)/dz`` (5x5),
+    ``C_z = d(J2_r a + Jdot2_r zd)/dz`` and ``C_zd = d(Jdot2_r zd)/dzd`` (2x5 each).
+    """
+    Dz = (M * A5 + h).jacobian(Z5)
+    Dzd = h.jacobian(ZD5)
+    Fz = (J2.T * MU2).jacobian(Z5)
+    c = J2 * A5 + J2d
+    return Dz, Dzd, Fz, c.jacobian(Z5), J2d.jacobian(ZD5)
+
+
 def solver_source(n=5, nc=2) -> str:
     """Unrolled Cholesky factorisation and solves of an ``n`` x ``n`` SPD system (numba, scalars only).
 
@@ -246,6 +266,17 @@ def generate() -> str:
     # mass matrix and bias in one function: they share the trigonometry
     chunks.append(_emit("ext_red_dynamics", red_args,
                         [Mr[i, j] for i in range(5) for j in range(i, 5)] + list(hr)))
+    # their first derivatives (the exact df/dy), contracted with a = zdd and mu
+    Dz, Dzd, Fz, Cz, Czd = reduced_jacobian_terms(Mr, hr, J2r, J2rd)
+    acc_args = Q_ARGS + QD_ARGS[2:] + ["a0", "a1", "a2", "a3", "a4"]
+    par_args = ["mT", "mL", "IT", "g", "rho", "d", "lm"]
+    chunks.append(_emit("ext_red_dynamics_jac", acc_args + par_args,
+                        [Dz[i, j] for i in range(5) for j in range(5)]
+                        + [Dzd[i, j] for i in range(5) for j in range(5)]))
+    chunks.append(_emit("ext_red_foot2_jac", acc_args + ["mu0", "mu1"] + par_args,
+                        [Fz[i, j] for i in range(5) for j in range(5)]
+                        + [Cz[r, j] for r in range(2) for j in range(5)]
+                        + [Czd[r, j] for r in range(2) for j in range(5)]))
     chunks.append(_emit("ext_red_momentum", red_args,
                         [Pr[r, c] for r in range(2) for c in range(5)] + list(Prd)))
     chunks.append(_emit("ext_red_foot2", red_args,
