@@ -5,8 +5,8 @@ from numba import njit
 
 from .. import status as st
 from ..engine import MAX_GUARDS, _A, _B, _C, _E, _P, _dense
-from ..variational import H_FWD, H_REL, _dim
-from .extended import guards as _guards, reset as _reset, rhs as _rhs
+from ..variational import H_REL, _dim
+from .extended import guards as _guards, jac as _jac, reset as _reset, rhs as _rhs
 
 
 
@@ -217,28 +217,25 @@ def integrate(y0, phase0, psi0, p, t0, t1, rtol, atol,
 @njit(cache=True)
 def var_rhs(phase, t, ya, psi, p, dya):
     n = _dim(ya.shape[0])
-    y = ya[:n].copy()
-    f0 = np.empty(n)
-    _rhs(phase, t, y, psi, p, f0)
-    A = np.empty((n, n))
-    fp = np.empty(n)
-    for j in range(n):
-        # forward differences at sqrt(eps): error ~1e-8, half the rhs calls of central ones
-        hj = H_FWD * max(1.0, abs(y[j]))
-        yj = y[j]
-        y[j] = yj + hj
-        _rhs(phase, t, y, psi, p, fp)
-        y[j] = yj
-        for i in range(n):
-            A[i, j] = (fp[i] - f0[i]) / hj
+    # A is written into the tail of dya (a view, no allocation); row i of
+    # A Phi then overwrites row i of A, so that row is first copied to the head
+    # of dya, which receives f(y) last. A is mostly zeros (kinematic rows, the
+    # swing leg): their terms are skipped.
+    A = dya[n:].reshape((n, n))
+    _jac(phase, t, ya[:n], psi, p, A)
     for i in range(n):
-        dya[i] = f0[i]
-    for i in range(n):
+        for k in range(n):
+            dya[k] = A[i, k]
+        row = n + i * n
         for j in range(n):
-            acc = 0.0
-            for k in range(n):
-                acc += A[i, k] * ya[n + k * n + j]
-            dya[n + i * n + j] = acc
+            dya[row + j] = 0.0
+        for k in range(n):
+            a = dya[k]
+            if a != 0.0:
+                col = n + k * n
+                for j in range(n):
+                    dya[row + j] += a * ya[col + j]
+    _rhs(phase, t, ya[:n], psi, p, dya[:n])
 
 
 @njit(cache=True)

@@ -85,8 +85,8 @@ from ..params import GRAVITY
 from ._eom_extended import (chol5, chol5_solve, ext_bias, ext_energy, ext_foot1_jacobian,
                             ext_foot1_state, ext_foot2_jacobian, ext_foot2_state,
                             ext_mass_matrix, ext_momentum, ext_points, ext_red_dynamics,
-                            ext_red_foot2, ext_red_foot2_height, ext_red_momentum,
-                            ext_torso_from_foot)
+                            ext_red_dynamics_jac, ext_red_foot2, ext_red_foot2_height,
+                            ext_red_foot2_jac, ext_red_momentum, ext_torso_from_foot)
 from .base import Model, shooting
 
 SS, DS = 0, 1
@@ -393,6 +393,137 @@ def rhs(phase, t, y, psi, p, dy):
     for i in range(5):
         dy[i] = y[5 + i]
         dy[5 + i] = z[i]
+
+
+@njit(cache=True)
+def _force_jac(phase, p, A):
+    """dQ_r/dy into rows 5..9 of ``A`` (every entry of those rows written).
+
+    The neutral lengths depend on the clock only, so dF/dl = -k and
+    dF/dl_dot = -b for each leg; the PD torques are linear in the state.
+    """
+    for i in range(5, 10):
+        for j in range(10):
+            A[i, j] = 0.0
+    k, b = p[P_K], p[P_B]
+    A[5, 0] = -k
+    A[5, 5] = -b
+    A[8, 3] = -k
+    A[8, 8] = -b
+    kp, kd = p[P_KP_ANK], p[P_KD_ANK]
+    A[6, 1] = -kp
+    A[6, 6] = -kd
+    kp, kd = p[P_KP_ST], p[P_KD_ST]
+    ks, ds = p[P_KP_SW], p[P_KD_SW]
+    if p[P_VARIANT] == LOCKED:
+        A[7, 2] = -kp
+        A[7, 7] = -kd
+        A[9, 4] = -ks
+        A[9, 9] = -ds
+    else:
+        # beta = t1 - ta
+        A[7, 2] = -kp
+        A[7, 1] = kp
+        A[7, 7] = -kd
+        A[7, 6] = kd
+        if phase == SS or p[P_SWING_DS] > 0.0:
+            # gamma = t2 - t1 + ta
+            A[9, 4] = -ks
+            A[9, 2] = ks
+            A[9, 1] = -ks
+            A[9, 9] = -ds
+            A[9, 7] = ds
+            A[9, 6] = -ds
+
+
+@njit(cache=True)
+def jac(phase, t, y, psi, p, A):
+    """Fill ``A`` (10 x 10) with the exact df/dy of :func:`rhs`, A[i, j] = d dy[i] / d y[j].
+
+    Single support: M_r zdd = Q_r - h_r, so column j of d zdd / dy is
+    M_r^-1 (dQ_r/dy_j - d(M_r a + h_r)/dy_j) at a = zdd (one Cholesky factor
+    for the ten solves). Double support: zdd and the leading foot's force mu
+    solve M_r zdd - J2^T mu = Q_r - h_r, J2 zdd = -Jdot2 zd; their
+    derivatives solve the same system with right-hand sides
+    dQ_r/dy_j - d(M_r a + h_r - J2^T mu)/dy_j and -d(J2 a + Jdot2 zd)/dy_j
+    (a, mu held at their values), by the same Schur complement as :func:`_accel`.
+    The derivatives of M_r, h_r, J2, Jdot2 zd come from the sympy derivation
+    (``ext_red_dynamics_jac``, ``ext_red_foot2_jac``).
+    """
+    mT, mL, IT = _bodies(p)
+    rho, d, lm, g = p[P_RHO], p[P_D], p[P_LM], p[P_G]
+    l1, ta, t1, l2, t2 = y[0], y[1], y[2], y[3], y[4]
+    l1d, tad, t1d, l2d, t2d = y[5], y[6], y[7], y[8], y[9]
+    for i in range(5):
+        for j in range(10):
+            A[i, j] = 0.0
+        A[i, 5 + i] = 1.0
+    _force_jac(phase, p, A)
+    e = ext_red_dynamics(l1, ta, t1, l2, t2, l1d, tad, t1d, l2d, t2d, mT, mL, IT, g, rho, d, lm)
+    L = chol5(e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7], e[8], e[9], e[10], e[11], e[12],
+              e[13], e[14])
+    Q = _reduced_forces(phase, t, y, psi, p)
+    f = (Q[0] - e[15], Q[1] - e[16], Q[2] - e[17], Q[3] - e[18], Q[4] - e[19])
+    u = chol5_solve(*(L + f))
+    if phase == SS:
+        a = u
+    else:
+        e2 = ext_red_foot2(l1, ta, t1, l2, t2, l1d, tad, t1d, l2d, t2d, mT, mL, IT, g, rho, d,
+                           lm)
+        b0 = (e2[2], e2[3], e2[4], e2[5], e2[6])
+        b1 = (e2[7], e2[8], e2[9], e2[10], e2[11])
+        w0 = chol5_solve(*(L + b0))
+        w1 = chol5_solve(*(L + b1))
+        s00 = 0.0
+        s01 = 0.0
+        s11 = 0.0
+        r0 = -e2[12]
+        r1 = -e2[13]
+        for i in range(5):
+            s00 += b0[i] * w0[i]
+            s01 += b0[i] * w1[i]
+            s11 += b1[i] * w1[i]
+            r0 -= b0[i] * u[i]
+            r1 -= b1[i] * u[i]
+        det = s00 * s11 - s01 * s01
+        mu0 = (s11 * r0 - s01 * r1) / det
+        mu1 = (s00 * r1 - s01 * r0) / det
+        a = (u[0] + w0[0] * mu0 + w1[0] * mu1, u[1] + w0[1] * mu0 + w1[1] * mu1,
+             u[2] + w0[2] * mu0 + w1[2] * mu1, u[3] + w0[3] * mu0 + w1[3] * mu1,
+             u[4] + w0[4] * mu0 + w1[4] * mu1)
+    D = ext_red_dynamics_jac(l1, ta, t1, l2, t2, l1d, tad, t1d, l2d, t2d, a[0], a[1], a[2],
+                             a[3], a[4], mT, mL, IT, g, rho, d, lm)
+    for i in range(5):
+        for j in range(5):
+            A[5 + i, j] -= D[5 * i + j]
+            A[5 + i, 5 + j] -= D[25 + 5 * i + j]
+    if phase == SS:
+        for j in range(10):
+            v = chol5_solve(*(L + (A[5, j], A[6, j], A[7, j], A[8, j], A[9, j])))
+            for i in range(5):
+                A[5 + i, j] = v[i]
+        return
+    F = ext_red_foot2_jac(l1, ta, t1, l2, t2, l1d, tad, t1d, l2d, t2d, a[0], a[1], a[2], a[3],
+                          a[4], mu0, mu1, mT, mL, IT, g, rho, d, lm)
+    for i in range(5):
+        for j in range(5):
+            A[5 + i, j] += F[5 * i + j]
+    for j in range(10):
+        v = chol5_solve(*(L + (A[5, j], A[6, j], A[7, j], A[8, j], A[9, j])))
+        # the leading foot's constraint row: -d(J2 a + Jdot2 zd)/dy_j - J2 v
+        if j < 5:
+            c0 = -F[25 + j]
+            c1 = -F[30 + j]
+        else:
+            c0 = -F[35 + j - 5]
+            c1 = -F[40 + j - 5]
+        for i in range(5):
+            c0 -= b0[i] * v[i]
+            c1 -= b1[i] * v[i]
+        m0 = (s11 * c0 - s01 * c1) / det
+        m1 = (s00 * c1 - s01 * c0) / det
+        for i in range(5):
+            A[5 + i, j] = v[i] + w0[i] * m0 + w1[i] * m1
 
 
 @njit(cache=True)
