@@ -5,7 +5,7 @@ import pytest
 import frontal.analysis.orbits as O
 from frontal import BENCHMARK
 from frontal.analysis.orbits import MapContext, periodic_orbit
-from frontal.dynamics.layout import P_KP_ANK, P_SWING_DS, P_T
+from frontal.dynamics.layout import P_KP_ANK, P_SWING_DS, P_VARIANT
 from frontal.dynamics.models import _engine_extended, extended
 
 OMEGA = 20.0
@@ -71,12 +71,18 @@ def _jac(phase, t, y, psi, p):
     return A
 
 
-@pytest.mark.parametrize("control", list(CONTROLS))
+@pytest.mark.parametrize("control", list(CONTROLS) + ["locked"])
 @pytest.mark.parametrize("phase", [extended.SS, extended.DS])
 def test_jac_equals_central_differences_of_rhs(cycles, phase, control):
-    p = cycles[control][4]
+    if control == "locked":  # PDs on the hip joint angles (the reduction check's variant)
+        cycle = cycles["active"]
+        p = cycle[4].copy()
+        p[P_VARIANT] = extended.LOCKED
+    else:
+        cycle = cycles[control]
+        p = cycle[4]
     worst = 0.0
-    for t, y, psi in _states(cycles[control], phase):
+    for t, y, psi in _states(cycle, phase):
         A = _jac(phase, t, y, psi, p)
         A_fd = _central(phase, t, y, psi, p)
         assert np.all(np.isfinite(A))
