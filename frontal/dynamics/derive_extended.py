@@ -49,6 +49,10 @@ support adds the leading foot's position constraint: its Jacobian J2_r (2x5)
 and Jdot2_r zd. The ground forces follow from the total linear momentum
 p = P_r(z) zd: lambda_1 + lambda_2 = dp/dt + (0, m g). :func:`solver_source`
 emits an unrolled, allocation-free Cholesky solve of the 5x5 system for numba.
+For the exact df/dy (:func:`frontal.dynamics.models.extended.jac`) the
+first derivatives of these terms are emitted too, contracted with the
+accelerations and the leading foot's force so that they stay small
+(:func:`reduced_jacobian_terms`).
 
 ``python -m frontal.dynamics.derive_extended`` writes ``frontal/dynamics/models/_eom_extended.py``.
 """

@@ -10,10 +10,11 @@ matrix (Aizerman & Gantmacher; Hiskens & Pai 2000)
 which accounts for the event time moving with the initial state.
 
 A comes from the model itself when it offers ``jac(phase, t, y, psi, p, A)``,
-the exact df/dy (the rigid models, :func:`frontal.dynamics.models.rigid.jac`):
-:func:`var_rhs_exact` then costs one ``rhs`` and one ``jac`` call per stage and
-allocates nothing. Otherwise (the extended model) :func:`var_rhs` forms A by
-forward differences of ``rhs`` at sqrt(eps) (n + 1 calls, error ~1e-8). g_y,
+the exact df/dy (all models now: :func:`frontal.dynamics.models.rigid.jac`,
+:func:`frontal.dynamics.models.extended.jac`): :func:`var_rhs_exact` then costs
+one ``rhs`` and one ``jac`` call per stage and allocates nothing. Otherwise
+:func:`var_rhs` forms A by forward differences of ``rhs`` at sqrt(eps)
+(n + 1 calls, error ~1e-8). g_y,
 R_y and R_t are always central differences of the model's guards and reset
 (error ~1e-10). All of these differentiate the model's *algebraic* functions
 (no integration inside), unlike finite differences of the whole flow, whose

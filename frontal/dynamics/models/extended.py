@@ -43,6 +43,10 @@ exactly by construction (no drift); the leading foot in double support is
 held at acceleration level, its drift is bounded by the integration error
 (tests/test_extended.py).
 
+:func:`jac` is the exact df/dy of :func:`rhs` in both phases (for the
+variational equations of the Poincare map's Jacobian), from the sympy
+derivatives of the same reduced terms (tests/test_jacobian_extended.py).
+
 Angles: th_a is the stance-leg tilt from vertical (positive towards +x);
 th_h are hip angles from the fixed-hip model's locked 90 deg posture; the
 pelvis angle is beta = th_h_st - th_a and each leg's tilt is th_h - beta.
