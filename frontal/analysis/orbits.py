@@ -263,6 +263,9 @@ STALL_ITERATIONS = 6
 """Newton gives up when this many iterations in a row have not halved the residual
 (above the noise floor): no solution is near, or DP - I is nearly singular there."""
 
+STALL_MAPS = 30
+"""... or when this many trial points (line-search steps included) have not halved it."""
+
 MAX_EVENT_TRIALS = 12
 """Newton gives up after this many trial points that were not walking steps."""
 
@@ -435,8 +438,8 @@ def newton(P, x0, tol=None, max_iter=40, J0=None, jac=None):
         Unpacks to ``(x, residual, status, iterations, J)``; ``J`` is the last
         Jacobian of P used (Broyden-updated along the accepted steps). Stops on the residual, or on stagnation (a full
         Newton step shorter than the noise level); gives up when
-        :data:`STALL_ITERATIONS` iterations in a row have not halved the
-        residual above the noise floor.
+        :data:`STALL_ITERATIONS` iterations (or :data:`STALL_MAPS` trial
+        points) in a row have not halved the residual above the noise floor.
     """
     jac = jac or _default_jac(P)
     x = np.array(x0, dtype=float)
@@ -455,10 +458,12 @@ def newton(P, x0, tol=None, max_iter=40, J0=None, jac=None):
     it = 0
     stagnated = False
     ref_res, ref_it = res, 0  # the residual to halve, and since when
+    n_trials = ref_trials = 0
     was_slow = False
     while res > tol and it < max_iter:
         it += 1
-        if it - ref_it > STALL_ITERATIONS and res > STAGNATION * noise:
+        if (it - ref_it > STALL_ITERATIONS or n_trials - ref_trials > STALL_MAPS) and \
+                res > STAGNATION * noise:
             return NewtonOutcome(x, res, st.NO_CONVERGENCE, it, J, hist, trials, tol)
         if J is None:
             J, js = jac(x, fx)
@@ -483,6 +488,7 @@ def newton(P, x0, tol=None, max_iter=40, J0=None, jac=None):
         for k in range(14):
             xt = x + lam * dx
             ft, s = P(xt)
+            n_trials += 1
             if s == 0:
                 rt = ft - xt
                 rest = float(np.max(np.abs(rt)))
@@ -516,7 +522,7 @@ def newton(P, x0, tol=None, max_iter=40, J0=None, jac=None):
         x, fx, r, res = xt, ft, rt, rest
         hist.append(res)
         if res <= 0.5 * ref_res:
-            ref_res, ref_it = res, it
+            ref_res, ref_it, ref_trials = res, it, n_trials
         # a slow step discards the chord matrix for a fresh Jacobian; near the
         # noise floor one slow step may be noise, so only two in a row do
         if slow and not fresh and not (floor and not was_slow):
