@@ -392,3 +392,68 @@ def test_margins_from_the_variational_record_equal_a_plain_recorded_flow(model):
     assert int(flow[12]) == n and np.array_equal(flow[9], plain[9][:n])
     assert np.array_equal(flow[0], plain[0])
     assert np.allclose(J, r.jacobian, rtol=0, atol=0)
+
+
+# ---------------------------------------------------------------- walk steps
+def test_adaptive_walk_finds_the_fixed_step_answer_with_fewer_solves(hip_edge):
+    """max_step lets the walk grow where max|mu| is far from 1: the same band, edges within
+    the resolution, fewer orbit solves (two routes to one answer)."""
+    from frontal.dynamics.validation import default_omega_max
+
+    step = default_omega_max(BENCHMARK) / 60
+    r = min_stride_frequency(BENCHMARK, "fixed_hip", max_step=4 * step)
+    assert len(r.bands) == len(hip_edge.bands) == 1
+    for a, b in zip(r.bands, hip_edge.bands):
+        assert abs(a.omega_low - b.omega_low) <= 0.01
+        assert abs(a.omega_high - b.omega_high) <= 0.01
+        assert (a.lower.kind, a.upper.kind) == (b.lower.kind, b.upper.kind)
+    assert abs(r.omega - hip_edge.omega) <= 0.01
+    assert len(r.branch[r.branch.accepted]) < len(hip_edge.branch[hip_edge.branch.accepted])
+
+
+def test_multiplier_step_grows_only_far_from_a_crossing():
+    from frontal.analysis.continuation import STEP_SAFETY, multiplier_step
+
+    s = ContinuationSettings(omega_max=30.0, omega_min=6.0, step=0.5, step_min=0.001,
+                             max_step=2.0)
+    # far below 1 and flat: the largest step
+    assert multiplier_step([20.5, 20.0], [0.50, 0.50], s) == 2.0
+    # a slope that would reach 1 within two steps: no growth
+    assert multiplier_step([20.5, 20.0], [0.70, 0.80], s) == 0.5
+    # in between: the step that changes m by STEP_SAFETY of its distance from 1
+    h = multiplier_step([20.5, 20.0], [0.60, 0.65], s)
+    assert h == pytest.approx(STEP_SAFETY * 0.35 / 0.1)
+    # curvature seen over three orbits shortens it
+    assert 0.5 < multiplier_step([21.0, 20.5, 20.0], [0.60, 0.60, 0.65], s) < h
+    # a fixed-step walk, or too little history: the step
+    assert multiplier_step([20.0], [0.5], s) == 0.5
+    s0 = ContinuationSettings(omega_max=30.0, omega_min=6.0, step=0.5, step_min=0.001)
+    assert multiplier_step([20.5, 20.0], [0.5, 0.5], s0) == 0.5
+
+
+@pytest.mark.parametrize("bad", [0.1, -1.0, float("nan"), "big"])
+def test_max_step_is_validated(bad):
+    with pytest.raises(ValueError, match="max_step"):
+        min_stride_frequency(BENCHMARK, "fixed_hip", max_step=bad)
+
+
+def test_newton_gives_up_early_where_no_fixed_point_is_near():
+    """P(x) = x + 1 + 0.1 x^2 has no fixed point: the residual stalls at 1. Newton stops
+    after a bounded number of trial points instead of its iteration cap."""
+    from frontal.analysis.orbits import STALL_ITERATIONS, STALL_MAPS
+
+    calls = []
+
+    def P(x):
+        calls.append(1)
+        return x + 1.0 + 0.1 * x * x, 0
+
+    out = newton(P, np.array([0.3, -0.2]), max_iter=1000)
+    assert out[2] == st.NO_CONVERGENCE
+    assert out[1] > 0.5
+    # the finite-difference Jacobians (2 probes each) included
+    assert len(calls) <= 3 * (STALL_MAPS + 2 * STALL_ITERATIONS)
+
+    # and a solvable map still converges from the same start
+    out = newton(lambda x: (0.5 * x + 0.1, 0), np.array([0.3, -0.2]))
+    assert out[2] == st.OK and np.allclose(out[0], 0.2, atol=1e-9)
