@@ -69,7 +69,11 @@ def section_status(model, x, psi0, p) -> int:
 
 @dataclass
 class MapContext:
-    """Everything a Poincare-map evaluation needs (model, packed parameters, tolerances)."""
+    """Everything a Poincare-map evaluation needs (model, packed parameters, tolerances).
+
+    ``nmaps`` counts half-stride runs (plain or variational), ``nfev`` the
+    integrator stages they took (a variational stage also forms df/dy).
+    """
 
     model: object
     params: ModelParams
@@ -298,7 +302,7 @@ def jacobian_variational(ctx: "MapContext", x, record=False):
     if record and out[4] == st.MAX_STEPS:
         out = m.integrate_variational(*args, True, MAX_STEPS)
     ctx.nmaps += 1
-    ctx.nfev += int(out[7]) * (2 * n + 1)
+    ctx.nfev += int(out[7])
     ok = not (out[4] != 0 or out[5] != 1 or out[6] != 1 or out[2] != 0)
     J = out[0][n:].reshape(n, n).copy() if ok else None
     if not record:
