@@ -144,3 +144,22 @@ def test_default_process_pool_matches_serial():
     ser = map_points(_square, items, executor="serial", progress=False)
     pd.testing.assert_frame_equal(_drop_timing(par), _drop_timing(ser))
     assert par.ok.sum() == 11
+
+
+def test_warm_engines_calls_each_warmer_once_per_process_and_never_raises():
+    from frontal.analysis import sweeps as sw
+
+    calls = []
+
+    def warmer():
+        calls.append(1)
+
+    def broken():
+        calls.append("broken")
+        raise RuntimeError("a warmer that fails must not stop a sweep")
+
+    sw.warm_engines((warmer, broken, "no_such_model"))
+    sw.warm_engines((warmer, broken))
+    import multiprocessing as mp
+    expected = [1, "broken"] if mp.get_start_method() == "fork" else []
+    assert calls == expected

@@ -196,8 +196,48 @@ def _die_with_parent(parent_pid: int) -> None:
     threading.Thread(target=watch, daemon=True, name="frontal-parent-watch").start()
 
 
-def process_pool(max_workers=None) -> cf.ProcessPoolExecutor:
-    """A process pool whose workers end when this process ends (even on SIGKILL)."""
+ENGINE_MODELS = ("fixed_hip", "fixed_ankle", "extended")
+_WARM: set = set()
+
+
+def warm_engines(models=ENGINE_MODELS) -> None:
+    """Load the compiled engines of ``models`` into this process.
+
+    ``models``: model names, or callables that call the compiled code to load
+    (each called once per process).
+
+    numba loads each compiled function from its on-disk cache at its first
+    call, about a second of CPU per model family. A process pool that forks
+    its workers from a warm process hands them the loaded code; from a cold
+    one, every worker of every pool loads it again (a study that runs a dozen
+    sweeps spent half its time there). One periodic orbit per model, once per
+    process; a no-op where pools do not fork.
+    """
+    import multiprocessing as mp
+
+    if mp.get_start_method() != "fork":  # the method the default pool will use
+        return
+    from ..dynamics.params import BENCHMARK
+    from .orbits import periodic_orbit
+
+    for m in models:
+        name = f"{m.__module__}.{m.__qualname__}" if callable(m) else m
+        if name in _WARM or not (callable(m) or m in ENGINE_MODELS):
+            continue
+        _WARM.add(name)
+        try:
+            m() if callable(m) else periodic_orbit(BENCHMARK, m, 20.0)
+        except Exception:  # noqa: BLE001 - warming is an optimisation, never an error
+            pass
+
+
+def process_pool(max_workers=None, warm=ENGINE_MODELS) -> cf.ProcessPoolExecutor:
+    """A process pool whose workers end when this process ends (even on SIGKILL).
+
+    ``warm``: models whose engines are loaded here first, so the forked
+    workers inherit them (:func:`warm_engines`); ``()`` for none.
+    """
+    warm_engines(warm)
     return cf.ProcessPoolExecutor(max_workers=max_workers or os.cpu_count() or 1,
                                   initializer=_die_with_parent, initargs=(os.getpid(),))
 
@@ -222,7 +262,7 @@ def _default_key(item):
 
 def map_points(func, items, executor=None, progress=True, checkpoint=None, key=None,
                batch_size=None, meta=None, checkpoint_interval=5.0, desc=None,
-               max_pending=None) -> pd.DataFrame:
+               max_pending=None, warm=ENGINE_MODELS) -> pd.DataFrame:
     """Apply ``func`` to every item in parallel, one row per item.
 
     Parameters
@@ -256,6 +296,9 @@ def map_points(func, items, executor=None, progress=True, checkpoint=None, key=N
         Progress-bar label.
     max_pending : int, optional
         Batches in flight at once (default 4 per worker), which bounds memory.
+    warm : tuple of str
+        Models whose engines are loaded before the default pool forks its
+        workers (:func:`warm_engines`); ignored for a given executor.
 
     Returns
     -------
@@ -297,7 +340,7 @@ def map_points(func, items, executor=None, progress=True, checkpoint=None, key=N
     if executor == "serial":
         executor = SerialExecutor()
     elif own and todo:
-        executor = process_pool()
+        executor = process_pool(warm=warm)
     workers = _n_workers(executor) if todo else 1
     if batch_size is None:
         batch_size = max(1, min(16, math.ceil(len(todo) / (4 * workers))))
@@ -481,8 +524,8 @@ def sweep(params_list, model="fixed_hip", executor=None, progress=True, checkpoi
     meta = {"task": "min_stride_frequency", "model": model, "kwargs": repr(sorted(kwargs.items()))}
     mp_kw.setdefault("desc", f"omega_min {model}")
     return map_points(func, params_list, executor=executor, progress=progress,
-                      checkpoint=checkpoint, key=_params_key, meta=meta, **mp_kw)
+                      checkpoint=checkpoint, key=_params_key, meta=meta, warm=(model,), **mp_kw)
 
 
 __all__ = ["map_points", "sweep", "min_frequency_row", "SerialExecutor", "load_checkpoint",
-           "atomic_write_pickle"]
+           "atomic_write_pickle", "process_pool", "warm_engines"]

@@ -23,6 +23,7 @@ import numpy as np
 import pandas as pd
 
 from ..analysis import linear as L
+from ..analysis.sweeps import ENGINE_MODELS
 from ..dynamics.params import BENCHMARK, ModelParams
 
 MODELS = ("fixed_hip", "fixed_ankle")
@@ -129,6 +130,13 @@ def convergence(params: ModelParams = BENCHMARK, widths=None, models=MODELS,
     return pd.DataFrame(rows)
 
 
+def _warm_linear() -> None:
+    """Load the linear theory's compiled code (see :func:`frontal.analysis.sweeps.warm_engines`)."""
+    for model in ("fixed_hip", "fixed_ankle"):
+        L.linear_multipliers(BENCHMARK, model, 20.0)
+    L.vertical_multipliers(BENCHMARK, 20.0)
+
+
 def _cohort_row(item) -> dict:
     """One cohort model: the linear omega_s,min and the comparison at the nonlinear edge."""
     params, model, omega_nl = item
@@ -174,7 +182,7 @@ def cohort(frame: pd.DataFrame, executor=None) -> pd.DataFrame:
                      "hip_width": rec["hip_width"], "leg_length": rec["leg_length"],
                      "mass": rec["mass"], "stiffness": rec["stiffness"]})
     out = map_points(_cohort_row, items, executor=executor, progress=False,
-                     key=lambda it: (repr(it[0]), it[1]))
+                     key=lambda it: (repr(it[0]), it[1]), warm=(*ENGINE_MODELS, _warm_linear))
     out = out.drop(columns=[c for c in out.columns if c in ("model",)], errors="ignore")
     df = pd.concat([pd.DataFrame(keep), out.reset_index(drop=True)], axis=1)
     bounce = df[df.model == "fixed_hip"].set_index("index").omega_bounce
@@ -213,7 +221,8 @@ def scaling(base: ModelParams = BENCHMARK, omega_ns=None, leg_lengths=None, mode
             for m in models:
                 items.append((p, m))
     out = map_points(_scaling_row, items, executor=executor, progress=False,
-                     key=lambda it: (repr(it[0]), it[1])).reset_index(drop=True)
+                     key=lambda it: (repr(it[0]), it[1]),
+                     warm=(_warm_linear,)).reset_index(drop=True)
     fh = out[out.model == "fixed_hip"].set_index(["leg_length", "omega_n"]).omega_bounce
     out["omega_bounce"] = [fh.get((a, b), math.nan) for a, b in zip(out.leg_length, out.omega_n)]
     return out
