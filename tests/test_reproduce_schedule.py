@@ -116,3 +116,16 @@ def test_selection_outside_dependencies_runs_alone(tmp_path):
                     runner=lambda nb, *a: (seen.append(nb.stem), (0, "", 0.0))[1])
     assert seen == ["b"]
     assert isinstance(Path(tmp_path), Path)
+
+
+def test_the_head_of_the_longest_chain_starts_first(tmp_path):
+    # x -> y -> z is a chain of three; p, q stand alone: with one lane x must come
+    # first, else the chain would end last (list scheduling on the critical path)
+    nbs, deps = _fake(tmp_path, ["p", "q", "x", "y", "z"],
+                      {"p": set(), "q": set(), "x": set(), "y": {"x"}, "z": {"y"}})
+    order = []
+    R._run_chapters([nbs[k] for k in ("p", "q", "x", "y", "z")], deps, tmp_path, False, False,
+                    1, log=lambda m: None,
+                    runner=lambda nb, *a: (order.append(nb.stem), (0, "", 0.0))[1])
+    assert order[0] == "x"
+    assert order.index("y") < order.index("z")

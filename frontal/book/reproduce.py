@@ -183,10 +183,22 @@ def _run_chapters(sel, deps, out_dir, recompute, quick, jobs, log=print, runner=
     from .rerun import run_times
 
     mode = "quick" if quick else "recompute" if recompute else "cached"
-    # the longest chapters (as last recorded) first, so that two lanes end together
-    pending = sorted((c for c in sel if c.suffix == ".ipynb"),
-                     key=lambda c: -run_times(c.stem).get(mode, {}).get("seconds", 0.0))
-    chosen = set(pending)
+    nbs = [c for c in sel if c.suffix == ".ipynb"]
+    chosen = set(nbs)
+    # list scheduling on the critical path: a chapter's priority is its own
+    # (last recorded) time plus the longest chain of chapters waiting for it
+    own = {c: run_times(c.stem).get(mode, {}).get("seconds", 10.0) for c in nbs}
+    waiting = {c: [d for d in nbs if c in deps.get(d, ())] for c in nbs}
+    level: dict = {}
+
+    def chain(c, seen=()):
+        if c not in level:
+            if c in seen:  # a cycle: reported below when nothing can start
+                return own[c]
+            level[c] = own[c] + max((chain(d, seen + (c,)) for d in waiting[c]), default=0.0)
+        return level[c]
+
+    pending = sorted(nbs, key=lambda c: -chain(c))
     done, times = set(), {}
     # dependencies outside the selection are taken as already run (their caches are read)
     need = {c: {d for d in deps.get(c, ()) if d in chosen} for c in pending}
