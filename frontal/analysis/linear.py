@@ -525,8 +525,9 @@ def upright_gait(params: ModelParams, omega: float, model="fixed_hip", guess=Non
                  steps=DEFAULT_STEPS, tol=1e-11, control=None):
     """Section state of the upright bouncing gait (tilt held at zero).
 
-    Newton shooting (finite-difference Jacobian of the cheap 3-state map),
-    started from a few iterations of the map.
+    Newton shooting (finite-difference Jacobian of the cheap 3-state map,
+    Broyden-updated while the steps converge fast), started from a few
+    iterations of the map.
 
     Returns
     -------
@@ -553,22 +554,24 @@ def upright_gait(params: ModelParams, omega: float, model="fixed_hip", guess=Non
             z = z1
     else:
         z = np.asarray(guess, dtype=float).copy()
+    J = None
+    fz, s = P(z)
     for _ in range(30):
-        fz, s = P(z)
         if s:
             return z, s, math.inf
         r = fz - z
         res = float(np.max(np.abs(r)))
         if res < tol:
             return z, st.OK, res
-        J = np.empty((NZ, NZ))
-        for j in range(NZ):
-            e = np.zeros(NZ)
-            e[j] = 1e-7 * max(1.0, abs(z[j]))
-            fj, sj = P(z + e)
-            if sj:
-                return z, st.NO_CONVERGENCE, res
-            J[:, j] = (fj - fz) / e[j]
+        if J is None:  # finite differences; between them Broyden updates (no maps)
+            J = np.empty((NZ, NZ))
+            for j in range(NZ):
+                e = np.zeros(NZ)
+                e[j] = 1e-7 * max(1.0, abs(z[j]))
+                fj, sj = P(z + e)
+                if sj:
+                    return z, st.NO_CONVERGENCE, res
+                J[:, j] = (fj - fz) / e[j]
         try:
             dz = -np.linalg.solve(J - np.eye(NZ), r)
         except np.linalg.LinAlgError:
@@ -580,7 +583,13 @@ def upright_gait(params: ModelParams, omega: float, model="fixed_hip", guess=Non
             if s2 == 0 and np.max(np.abs(ft - zt)) < res:
                 break
             lam *= 0.5
-        z = zt
+        rest = float(np.max(np.abs(ft - zt))) if s2 == 0 else math.inf
+        if s2 == 0 and lam == 1.0 and rest < 0.2 * res:
+            sz = zt - z
+            J = J + np.outer((ft - fz) - J @ sz, sz) / float(sz @ sz)
+        else:
+            J = None  # slow or damped: a fresh Jacobian at the next iterate
+        z, fz, s = zt, ft, s2
     fz, s = P(z)
     res = float(np.max(np.abs(fz - z))) if s == 0 else math.inf
     return z, (st.OK if res < 1e3 * tol else st.NO_CONVERGENCE), res
