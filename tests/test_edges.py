@@ -457,3 +457,14 @@ def test_newton_gives_up_early_where_no_fixed_point_is_near():
     # and a solvable map still converges from the same start
     out = newton(lambda x: (0.5 * x + 0.1, 0), np.array([0.3, -0.2]))
     assert out[2] == st.OK and np.allclose(out[0], 0.2, atol=1e-9)
+
+
+def test_min_hip_width_brackets_the_threshold_and_returns_a_stable_lo():
+    from frontal.analysis.search import has_stable_cycle, min_hip_width
+
+    res = 4e-3
+    w = min_hip_width(BENCHMARK, "fixed_hip", lo=0.2, hi=0.9, resolution=res)
+    assert has_stable_cycle(BENCHMARK.replace(hip_width=w), "fixed_hip")
+    assert not has_stable_cycle(BENCHMARK.replace(hip_width=w - res), "fixed_hip")
+    # a bracket whose lower end is already stable: that end (probed last)
+    assert min_hip_width(BENCHMARK, "fixed_hip", lo=w + 0.02, hi=0.9, resolution=res) == w + 0.02

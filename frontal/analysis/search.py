@@ -582,29 +582,27 @@ class _Branch:
     def bisect(self, a, b):
         """Narrow a stability change between existing orbits ``a`` (above) and ``b`` (below).
 
-        Each round solves one orbit where the interpolated multiplier curve
-        crosses 1 (:meth:`_crossing`; the midpoint when the last round did not
-        halve the bracket). Once two successive estimates agree to a quarter
-        of the resolution (or the bracket is within 2.5 resolutions), a pair
-        at +-0.45 resolution around the estimate closes the bracket, so a
-        smooth crossing is located in about three solves.
+        Each round solves a pair of orbits at +-0.45 resolution around where
+        the interpolated multiplier curve crosses 1 (:meth:`_crossing`; the
+        midpoint when two rounds have not halved the bracket): a right
+        estimate closes the bracket at once, a wrong one leaves an orbit next
+        to the crossing for a better one, so a smooth crossing is located in
+        two to four solves.
         """
         res = self.s.resolution
-        prev = None
         width_before = math.inf
+        k = 0
         while abs(a.omega - b.omega) > res and self.nsolves < self.s.max_points:
+            k += 1
             lo, hi = b.omega, a.omega
             c = self._crossing(a, b)
-            if hi - lo > 0.5 * width_before:  # slow progress: bisect
+            if k > 2 and hi - lo > 0.5 * width_before:  # slow progress: bisect
                 c = 0.5 * (lo + hi)
-                prev = None
             width_before = hi - lo
-            if hi - lo <= 2.5 * res or (prev is not None and abs(c - prev) < 0.25 * res):
-                c = min(max(c, lo + 0.5 * res), hi - 0.5 * res)
-                targets = [t for t in (c + 0.45 * res, c - 0.45 * res) if lo < t < hi]
-            else:
-                targets = [min(max(c, lo + 0.02 * (hi - lo)), hi - 0.02 * (hi - lo))]
-            prev = c
+            # a pair around the estimate: closes the bracket when it is right, and
+            # leaves a point next to the crossing for the next estimate when not
+            c = min(max(c, lo + 0.5 * res), hi - 0.5 * res)
+            targets = [t for t in (c + 0.45 * res, c - 0.45 * res) if lo < t < hi]
             failed = False
             for om in targets:
                 if not (b.omega < om < a.omega):
@@ -822,9 +820,10 @@ def min_hip_width(params: ModelParams, model="fixed_hip", lo=0.01, hi=None, reso
     """Smallest hip width (m) at which a stable cycle exists at some stride frequency.
 
     Bisection on ``hip_width`` between ``lo`` and ``hi`` (default: 2 x the
-    current width) with :func:`min_stride_frequency` as the test. Assumes one
+    current width) with :func:`has_stable_cycle` as the test. Assumes one
     threshold in between (paper §"Effect of hip width"); returns ``nan`` if
-    ``hi`` has no stable cycle, ``lo`` if ``lo`` already has one.
+    ``hi`` has no stable cycle, ``lo`` if ``lo`` already has one (probed only
+    when every bisection probe was stable).
     """
     validation.model_params(params)
     hi = 2 * params.hip_width if hi is None else validation.number("hi", hi, 0, None, lo_open=True)
@@ -834,12 +833,17 @@ def min_hip_width(params: ModelParams, model="fixed_hip", lo=0.01, hi=None, reso
                                    hi - lo)
     if not has_stable_cycle(params.replace(hip_width=hi), model, **kw):
         return math.nan
-    if has_stable_cycle(params.replace(hip_width=lo), model, **kw):
-        return lo
+    lo0 = lo
+    lo_known_unstable = False
     while hi - lo > resolution:
         mid = 0.5 * (lo + hi)
         if has_stable_cycle(params.replace(hip_width=mid), model, **kw):
             hi = mid
         else:
-            lo = mid
+            lo, lo_known_unstable = mid, True
+    # lo itself is probed only when every probe was stable (with one threshold in
+    # between, an unstable probe means lo is unstable too): the same answer as
+    # probing it first, without the walk of a whole branch that has no stable cycle
+    if not lo_known_unstable and has_stable_cycle(params.replace(hip_width=lo0), model, **kw):
+        return lo0
     return hi
