@@ -128,7 +128,11 @@ def adaptive_row(model, repeat, default):
     """The opt-in adaptive walk (max_step = 4 step), against the default search."""
     step = BENCHMARK_STEP
     t, res, n = search_cost(model, repeat, max_step=4 * step)
-    same = "same bands" if res.bands_text() == default.bands_text() else \
+    alike = len(res.bands) == len(default.bands) and all(
+        abs(a.omega_low - b.omega_low) <= 0.02 and abs(a.omega_high - b.omega_high) <= 0.02
+        and (a.lower.kind, a.upper.kind) == (b.lower.kind, b.upper.kind)
+        for a, b in zip(res.bands, default.bands))
+    same = "same bands (edges within 0.02 rad/s, same kinds)" if alike else \
         f"bands differ: {res.bands_text()} vs {default.bands_text()}"
     return [f"{model} search, max_step = 4 step (info)", fmt_t(t), "-", "-", "-", "-",
             f"{res.nmaps} maps, {n} solves, omega_min {res.omega:.4f}; {same}"]

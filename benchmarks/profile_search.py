@@ -24,9 +24,14 @@ import pstats
 import sys
 import time
 
-from frontal import BENCHMARK
-from frontal.analysis import search as _search
-from frontal.analysis.search import min_stride_frequency
+# one thread everywhere (as bench_targets.py): process CPU time would otherwise
+# count the BLAS threads' spinning as the search's
+for _v in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_v, "1")
+
+from frontal import BENCHMARK  # noqa: E402
+from frontal.analysis import search as _search  # noqa: E402
+from frontal.analysis.search import min_stride_frequency  # noqa: E402
 
 
 def split(stats):
@@ -51,11 +56,32 @@ def split(stats):
     return out, n
 
 
+def map_costs(model, repeat=50):
+    """Best CPU time of one plain and one variational map on the benchmark cycle at 20 rad/s."""
+    from frontal import periodic_orbit
+    from frontal.analysis.orbits import MapContext, jacobian_variational
+
+    x = periodic_orbit(BENCHMARK, model, 20.0).state
+    ctx = MapContext.build(BENCHMARK, model, 20.0)
+    out = []
+    for f in (lambda: ctx(x), lambda: jacobian_variational(ctx, x)):
+        f()
+        best = float("inf")
+        for _ in range(repeat):
+            c0 = time.process_time()
+            f()
+            best = min(best, time.process_time() - c0)
+        out.append(best)
+    return out
+
+
 def profile(model, top):
     min_stride_frequency(BENCHMARK, model)  # warm: numba, seeds
-    c0 = time.process_time()
-    min_stride_frequency(BENCHMARK, model)
-    plain_run = time.process_time() - c0
+    plain_run = float("inf")
+    for _ in range(3):  # best of three: other jobs on the machine count less
+        c0 = time.process_time()
+        min_stride_frequency(BENCHMARK, model)
+        plain_run = min(plain_run, time.process_time() - c0)
     calls = []
     real = _search.periodic_orbit
 
@@ -89,6 +115,17 @@ def profile(model, top):
     py = max(plain_run - compiled, 0.0)
     print(f"  Python without the profiler's overhead (unprofiled time minus the rest): "
           f"{py * 1e3:.1f} ms, {100 * py / plain_run:.0f} % of {plain_run * 1e3:.1f} ms")
+    # the profiler slows the compiled calls too: the same split from unprofiled
+    # per-map costs (one plain and one variational map on the 20 rad/s cycle)
+    t_plain, t_var = map_costs(model)
+    est = {"plain maps": n["plain"] * t_plain, "variational maps": n["variational"] * t_var}
+    rest = plain_run - sum(est.values())
+    print(f"  unprofiled split: plain maps {n['plain']} x {t_plain * 1e3:.3f} ms = "
+          f"{est['plain maps'] * 1e3:.1f} ms ({100 * est['plain maps'] / plain_run:.0f} %), "
+          f"variational {n['variational']} x {t_var * 1e3:.3f} ms = "
+          f"{est['variational maps'] * 1e3:.1f} ms ({100 * est['variational maps'] / plain_run:.0f} %), "
+          f"the rest (event margins, linear algebra, Python) {rest * 1e3:.1f} ms "
+          f"({100 * rest / plain_run:.0f} %)")
     if top:
         s = io.StringIO()
         pstats.Stats(pr, stream=s).sort_stats("tottime").print_stats(top)
