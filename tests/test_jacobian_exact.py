@@ -1,4 +1,5 @@
 """The rigid models' exact df/dy (``rigid.jac``) and the variational equations built on it."""
+import jacobian_checks as jc
 import numpy as np
 import pytest
 
@@ -32,26 +33,15 @@ def _states(phase, n=40, seed=0):
 
 
 def _rhs(phase, t, y, psi, p):
-    dy = np.empty(5)
-    rigid.rhs(phase, t, y, psi, p, dy)
-    return dy
+    return jc.rhs(rigid, 5, phase, t, y, psi, p)
 
 
 def _central(phase, t, y, psi, p, rel=1e-5):
-    A = np.empty((5, 5))
-    for j in range(5):
-        h = rel * max(1.0, abs(y[j]))
-        a, b = y.copy(), y.copy()
-        a[j] += h
-        b[j] -= h
-        A[:, j] = (_rhs(phase, t, a, psi, p) - _rhs(phase, t, b, psi, p)) / (2 * h)
-    return A
+    return jc.central(rigid, 5, phase, t, y, psi, p, rel)
 
 
 def _jac(phase, t, y, psi, p):
-    A = np.full((5, 5), np.nan)  # jac must fill every entry (the engine hands it stale memory)
-    rigid.jac(phase, t, y, psi, p, A)
-    return A
+    return jc.jac(rigid, 5, phase, t, y, psi, p)
 
 
 @pytest.mark.parametrize("damping", list(DAMPING))

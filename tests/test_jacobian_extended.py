@@ -1,4 +1,5 @@
 """The extended model's exact df/dy (``extended.jac``) and the variational route built on it."""
+import jacobian_checks as jc
 import numpy as np
 import pytest
 
@@ -49,26 +50,15 @@ def _states(cycle, phase, n=30, seed=0):
 
 
 def _rhs(phase, t, y, psi, p):
-    dy = np.empty(10)
-    extended.rhs(phase, t, y, psi, p, dy)
-    return dy
+    return jc.rhs(extended, 10, phase, t, y, psi, p)
 
 
 def _central(phase, t, y, psi, p, rel=1e-6):
-    A = np.empty((10, 10))
-    for j in range(10):
-        h = rel * max(1.0, abs(y[j]))
-        a, b = y.copy(), y.copy()
-        a[j] += h
-        b[j] -= h
-        A[:, j] = (_rhs(phase, t, a, psi, p) - _rhs(phase, t, b, psi, p)) / (2 * h)
-    return A
+    return jc.central(extended, 10, phase, t, y, psi, p, rel)
 
 
 def _jac(phase, t, y, psi, p):
-    A = np.full((10, 10), np.nan)  # jac must fill every entry (the engine hands it stale memory)
-    extended.jac(phase, t, y, psi, p, A)
-    return A
+    return jc.jac(extended, 10, phase, t, y, psi, p)
 
 
 @pytest.mark.parametrize("control", list(CONTROLS) + ["locked"])
