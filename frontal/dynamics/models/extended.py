@@ -330,6 +330,20 @@ def _accel(phase, t, y, psi, p):
     if phase == SS:
         return u, 0.0, 0.0
     e = ext_red_foot2(l1, ta, t1, l2, t2, l1d, tad, t1d, l2d, t2d, mT, mL, IT, g, rho, d, lm)
+    z, mu0, mu1, _b0, _b1, _w0, _w1, _s00, _s01, _s11, _det = _leading_foot(L, u, e)
+    return z, mu0, mu1
+
+
+@njit(cache=True)
+def _leading_foot(L, u, e):
+    """Double support: the leading foot's two constraints added to the
+    single-support solution ``u`` by the 2x2 Schur complement.
+
+    ``L``: the Cholesky factor of M_r; ``e``: :func:`ext_red_foot2` (J2 rows
+    ``b0``, ``b1`` and Jdot2 zd). Returns ``(z, mu0, mu1, b0, b1, w0, w1, s00,
+    s01, s11, det)``: the accelerations, the leading foot's force, and the
+    pieces :func:`jac` solves its derivatives with.
+    """
     b0 = (e[2], e[3], e[4], e[5], e[6])
     b1 = (e[7], e[8], e[9], e[10], e[11])
     w0 = chol5_solve(*(L + b0))
@@ -351,7 +365,7 @@ def _accel(phase, t, y, psi, p):
     z = (u[0] + w0[0] * mu0 + w1[0] * mu1, u[1] + w0[1] * mu0 + w1[1] * mu1,
          u[2] + w0[2] * mu0 + w1[2] * mu1, u[3] + w0[3] * mu0 + w1[3] * mu1,
          u[4] + w0[4] * mu0 + w1[4] * mu1)
-    return z, mu0, mu1
+    return z, mu0, mu1, b0, b1, w0, w1, s00, s01, s11, det
 
 
 @njit(cache=True)
@@ -474,27 +488,7 @@ def jac(phase, t, y, psi, p, A):
     else:
         e2 = ext_red_foot2(l1, ta, t1, l2, t2, l1d, tad, t1d, l2d, t2d, mT, mL, IT, g, rho, d,
                            lm)
-        b0 = (e2[2], e2[3], e2[4], e2[5], e2[6])
-        b1 = (e2[7], e2[8], e2[9], e2[10], e2[11])
-        w0 = chol5_solve(*(L + b0))
-        w1 = chol5_solve(*(L + b1))
-        s00 = 0.0
-        s01 = 0.0
-        s11 = 0.0
-        r0 = -e2[12]
-        r1 = -e2[13]
-        for i in range(5):
-            s00 += b0[i] * w0[i]
-            s01 += b0[i] * w1[i]
-            s11 += b1[i] * w1[i]
-            r0 -= b0[i] * u[i]
-            r1 -= b1[i] * u[i]
-        det = s00 * s11 - s01 * s01
-        mu0 = (s11 * r0 - s01 * r1) / det
-        mu1 = (s00 * r1 - s01 * r0) / det
-        a = (u[0] + w0[0] * mu0 + w1[0] * mu1, u[1] + w0[1] * mu0 + w1[1] * mu1,
-             u[2] + w0[2] * mu0 + w1[2] * mu1, u[3] + w0[3] * mu0 + w1[3] * mu1,
-             u[4] + w0[4] * mu0 + w1[4] * mu1)
+        a, mu0, mu1, b0, b1, w0, w1, s00, s01, s11, det = _leading_foot(L, u, e2)
     D = ext_red_dynamics_jac(l1, ta, t1, l2, t2, l1d, tad, t1d, l2d, t2d, a[0], a[1], a[2],
                              a[3], a[4], mT, mL, IT, g, rho, d, lm)
     for i in range(5):
