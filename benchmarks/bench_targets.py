@@ -31,28 +31,21 @@ from __future__ import annotations
 import argparse
 import glob
 import json
-import math
 import os
 import sys
 import time
 
-os.environ.setdefault("NUMBA_NUM_THREADS", "1")
-os.environ.setdefault("OMP_NUM_THREADS", "1")
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-os.environ.setdefault("MKL_NUM_THREADS", "1")
-
-import numpy as np  # noqa: E402
+import single_core  # noqa: E402,F401  (first: one thread before numpy loads)
 
 from frontal import BENCHMARK, periodic_orbit  # noqa: E402
-from frontal.analysis import search as _search  # noqa: E402
-from frontal.analysis.orbits import MapContext  # noqa: E402
-from frontal.analysis.reference import ReferenceMap, reference_min_stride_frequency  # noqa: E402
+from frontal.analysis.reference import reference_min_stride_frequency  # noqa: E402
 from frontal.analysis.search import min_stride_frequency  # noqa: E402
 from frontal.book.reproduce import ALL_CHAPTERS  # noqa: E402
 from frontal.dynamics.validation import default_omega_max, search_options  # noqa: E402
 from frontal.book.rerun import run_times  # noqa: E402
 
-from bench_core import fmt_t  # noqa: E402  (benchmarks/ is the script's directory)
+from bench_core import count_orbit_solves, fmt_t, map_cost  # noqa: E402  (benchmarks/ is on the path)
+from bench_core import timeit as best_cpu  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 OMEGA = 20.0
@@ -78,50 +71,11 @@ PREVIOUS = {
 """Earlier figures (s), idle 2-core machine, before the reduced-coordinate extended solve."""
 
 
-def best_cpu(fn, repeat):
-    """Best process CPU time (s) of ``repeat`` calls, and the last result."""
-    best, out = math.inf, None
-    for _ in range(repeat):
-        c0 = time.process_time()
-        out = fn()
-        best = min(best, time.process_time() - c0)
-    return best, out
-
-
-def count_solves(fn):
-    """``fn()`` and the number of orbit solves :mod:`frontal.analysis.search` made."""
-    calls = []
-    real = _search.periodic_orbit
-
-    def counting(*a, **k):
-        calls.append(1)
-        return real(*a, **k)
-
-    _search.periodic_orbit = counting
-    try:
-        out = fn()
-    finally:
-        _search.periodic_orbit = real
-    return out, len(calls)
-
-
-def map_costs(model, repeat, repeat_ref):
-    """Seconds per Poincare map on the cycle at OMEGA: engine and SciPy DOP853 reference."""
-    r = periodic_orbit(BENCHMARK, model, OMEGA)
-    ctx = MapContext.build(BENCHMARK, model, OMEGA)
-    ctx(r.state)
-    t_e, _ = best_cpu(lambda: ctx(r.state), repeat)
-    ref = ReferenceMap.build(BENCHMARK, model, OMEGA)
-    ref(r.state)
-    t_r, _ = best_cpu(lambda: ref(r.state), repeat_ref)
-    return t_e, t_r
-
-
 def search_cost(model, repeat, **kw):
     min_stride_frequency(BENCHMARK, model, **kw)  # warm (numba, seeds)
-    t, (res, n_solves) = best_cpu(
-        lambda: count_solves(lambda: min_stride_frequency(BENCHMARK, model, **kw)), repeat)
-    return t, res, n_solves
+    t, (res, calls) = best_cpu(
+        lambda: count_orbit_solves(lambda: min_stride_frequency(BENCHMARK, model, **kw)), repeat)
+    return t, res, len(calls)
 
 
 def adaptive_row(model, repeat, default):
@@ -162,14 +116,7 @@ def main(argv=None):
                     help="also run the full SciPy reference search (fixed hip)")
     ap.add_argument("--repeat", type=int, default=7, help="repeats of the fixed-hip search")
     args = ap.parse_args(argv)
-    try:
-        os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
-        pinned = f"pinned to core {sorted(os.sched_getaffinity(0))[0]}"
-    except (AttributeError, OSError):  # pragma: no cover
-        pinned = "not pinned (no sched_setaffinity)"
-    load = os.getloadavg() if hasattr(os, "getloadavg") else (math.nan,) * 3
-    print(f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}; {pinned}; "
-          f"{os.cpu_count()} cores; python {sys.version.split()[0]}")
+    print(single_core.pin())
     t0 = time.perf_counter()
     periodic_orbit(BENCHMARK, "fixed_hip", OMEGA)
     periodic_orbit(BENCHMARK, "extended", OMEGA)
@@ -177,7 +124,7 @@ def main(argv=None):
 
     rows = []
     # fixed hip
-    fh_map, fh_map_ref = map_costs("fixed_hip", 200, 10)
+    _, fh_map, fh_map_ref, _ = map_cost("fixed_hip", 200, 10)
     fh_t, fh_res, fh_solves = search_cost("fixed_hip", args.repeat)
     if args.full:
         fh_ref, _ = best_cpu(lambda: reference_min_stride_frequency(BENCHMARK, "fixed_hip"), 1)
@@ -194,7 +141,7 @@ def main(argv=None):
                  f"{PREVIOUS['fixed_hip_map'] / fh_map:.2f}x",
                  f"{fh_map_ref / fh_map:.0f}x faster (measured)", "one map on the 20 rad/s cycle"])
     # extended
-    ex_map, ex_map_ref = map_costs("extended", 50, 3)
+    _, ex_map, ex_map_ref, _ = map_cost("extended", 50, 3)
     ex_t, ex_res, ex_solves = search_cost("extended", 3)
     ex_ref = ex_map_ref * ex_res.nmaps
     rows.append(["extended search", fmt_t(ex_t), "< " + fmt_t(TARGETS["extended_search"]),

@@ -19,15 +19,11 @@ from __future__ import annotations
 import argparse
 import cProfile
 import io
-import os
 import pstats
 import sys
 import time
 
-# one thread everywhere (as bench_targets.py): process CPU time would otherwise
-# count the BLAS threads' spinning as the search's
-for _v in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(_v, "1")
+import single_core  # noqa: E402,F401  (first: one thread before numpy loads)
 
 from frontal import BENCHMARK  # noqa: E402
 from frontal.analysis import search as _search  # noqa: E402
@@ -61,27 +57,23 @@ def map_costs(model, repeat=50):
     from frontal import periodic_orbit
     from frontal.analysis.orbits import MapContext, jacobian_variational
 
+    from bench_core import timeit
+
     x = periodic_orbit(BENCHMARK, model, 20.0).state
     ctx = MapContext.build(BENCHMARK, model, 20.0)
     out = []
     for f in (lambda: ctx(x), lambda: jacobian_variational(ctx, x)):
         f()
-        best = float("inf")
-        for _ in range(repeat):
-            c0 = time.process_time()
-            f()
-            best = min(best, time.process_time() - c0)
-        out.append(best)
+        out.append(timeit(f, repeat)[0])
     return out
 
 
 def profile(model, top):
+    from bench_core import timeit
+
     min_stride_frequency(BENCHMARK, model)  # warm: numba, seeds
-    plain_run = float("inf")
-    for _ in range(3):  # best of three: other jobs on the machine count less
-        c0 = time.process_time()
-        min_stride_frequency(BENCHMARK, model)
-        plain_run = min(plain_run, time.process_time() - c0)
+    # best of three: other jobs on the machine count less
+    plain_run = timeit(lambda: min_stride_frequency(BENCHMARK, model), 3)[0]
     calls = []
     real = _search.periodic_orbit
 
@@ -138,12 +130,7 @@ def main(argv=None):
     ap.add_argument("models", nargs="*", default=["fixed_hip", "extended"])
     ap.add_argument("--top", type=int, default=0, help="also print the top N functions")
     args = ap.parse_args(argv)
-    try:
-        os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
-    except (AttributeError, OSError):  # pragma: no cover
-        pass
-    load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
-    print(f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}; one core\n")
+    print(single_core.pin() + "\n")
     for m in args.models:
         profile(m, args.top)
     return 0
