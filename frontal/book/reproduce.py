@@ -125,15 +125,15 @@ def _code(nb: Path) -> str:
                      if c.get("cell_type") == "code")
 
 
-def study_calls(nb: Path) -> tuple[set, set]:
+def study_calls(nb: Path, code: str | None = None) -> tuple[set, set]:
     """``(produces, reads)``: the study functions a chapter's code cells call.
 
     A call that passes ``recompute=recompute`` produces (it recomputes its
     cache when the chapter is run with ``recompute``); any other call reads a
-    cache that some chapter produces.
+    cache that some chapter produces. ``code``: the chapter's code if read already.
     """
     produces, reads = set(), set()
-    for m in _CALL.finditer(_code(nb)):
+    for m in _CALL.finditer(_code(nb) if code is None else code):
         (produces if "recompute=recompute" in m.group(2) else reads).add(m.group(1))
     return produces, reads
 
@@ -147,7 +147,7 @@ def dependencies(chs: list[Path]) -> dict:
     """
     nbs = [c for c in chs if c.suffix == ".ipynb"]
     code = {c: _code(c) for c in nbs}
-    calls = {c: study_calls(c) for c in nbs}
+    calls = {c: study_calls(c, code[c]) for c in nbs}
     deps = {}
     for c, (_prod, reads) in calls.items():
         deps[c] = {o for o, (prod, _r) in calls.items() if o != c and prod & reads}
