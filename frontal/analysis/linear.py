@@ -590,8 +590,7 @@ def upright_gait(params: ModelParams, omega: float, model="fixed_hip", guess=Non
         else:
             J = None  # slow or damped: a fresh Jacobian at the next iterate
         z, fz, s = zt, ft, s2
-    fz, s = P(z)
-    res = float(np.max(np.abs(fz - z))) if s == 0 else math.inf
+    res = float(np.max(np.abs(fz - z))) if s == 0 else math.inf  # fz = P(z) already
     return z, (st.OK if res < 1e3 * tol else st.NO_CONVERGENCE), res
 
 

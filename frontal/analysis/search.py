@@ -579,7 +579,7 @@ class _Branch:
             return sec
         return min(inside, key=lambda x: abs(x - sec))
 
-    def bisect(self, a, b):
+    def locate_edge(self, a, b):
         """Narrow a stability change between existing orbits ``a`` (above) and ``b`` (below).
 
         Each round solves a pair of orbits at +-0.45 resolution around where
@@ -642,7 +642,7 @@ class _Branch:
                    if pts[i].stable != pts[i + 1].stable]
         edges = {}
         for a, b in changes:
-            e, sta = self.bisect(a, b)
+            e, sta = self.locate_edge(a, b)
             edges[(a.omega, b.omega)] = (e, sta)
         pts = sorted(self.acc, key=lambda r: -r.omega)
         # bands: maximal runs of stable orbits
