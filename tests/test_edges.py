@@ -468,3 +468,31 @@ def test_min_hip_width_brackets_the_threshold_and_returns_a_stable_lo():
     assert not has_stable_cycle(BENCHMARK.replace(hip_width=w - res), "fixed_hip")
     # a bracket whose lower end is already stable: that end (probed last)
     assert min_hip_width(BENCHMARK, "fixed_hip", lo=w + 0.02, hi=0.9, resolution=res) == w + 0.02
+
+
+def test_a_branch_end_explained_by_its_event_is_named_without_other_routes(hip_edge):
+    """One floor step below the last orbit the solve hits flight while the stance force
+    is almost gone: that is the grazing end, and no other route is spent on it."""
+    from types import SimpleNamespace
+
+    from frontal.analysis import search
+
+    end = hip_edge.branch_end
+    assert end.kind == "grazing" and end.event in ("stance_force_min", "stance_force_touchdown")
+    routes = set(hip_edge.branch.route)
+    assert not routes & {"last_state", "finite_differences", "map_iteration", "nelder_mead"}
+    last = periodic_orbit(BENCHMARK, "fixed_hip", 10.0, describe_orbit=False)
+    for om in (9.0, 8.4, 8.0, 7.8, 7.77, end.bracket[1]):  # down the branch to its last orbit
+        last = periodic_orbit(BENCHMARK, "fixed_hip", om, guess=last.state, describe_orbit=False)
+    assert last.exists
+    br = search._Branch(BENCHMARK, get_model("fixed_hip"), None, ContinuationSettings(
+        omega_max=30.0, omega_min=5.0, step=0.5, step_min=0.01 / 8), {}, None)
+    flight = SimpleNamespace(near_event=st.FLIGHT, history=[])
+    assert br.explained_end(last, flight) == end.event
+    # a failure the small margin does not guard, or none at all, is not explained
+    other = SimpleNamespace(near_event=st.SWING_FOOT_BELOW_GROUND, history=[])
+    assert br.explained_end(last, other) is None
+    assert br.explained_end(last, SimpleNamespace(near_event=0, history=[])) is None
+    # far from the end no margin is small: not explained either
+    mid = periodic_orbit(BENCHMARK, "fixed_hip", 20.0, describe_orbit=False)
+    assert br.explained_end(mid, flight) is None

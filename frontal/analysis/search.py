@@ -404,6 +404,9 @@ class _Branch:
                 h = max(s.step_min, 0.5 * abs(last.omega - om))
                 continue
             hist = [("predictor", r.history, r.near_event)]
+            graze = self.explained_end(last, r)
+            if graze is not None:
+                return self.grazing(seq, om, graze, [r.near_event])
             r2, route, hist = self.retry(om, last, hist)
             if r2 is None:
                 graze = self.vanishing_margin(last, hist)
@@ -420,6 +423,22 @@ class _Branch:
                     evidence={"note": "solve cap reached"}, history=[])
 
     # ------------------------------------------------------------ naming the end
+    def explained_end(self, last, r):
+        """The vanishing margin that explains a failure at the step floor, or ``None``.
+
+        When the solve one floor step below ``last`` failed by hitting an
+        event, and a margin that guards that event is below
+        :data:`GRAZING_REL` of its scale at ``last``, the cycle ends there:
+        the other routes (:meth:`retry`) start from worse guesses than the
+        predictor and would meet the same event.
+        """
+        if not r.near_event:
+            return None
+        name = self.vanishing_margin(last, [("predictor", r.history, r.near_event)])
+        if name is None or name not in mg.STATUS_MARGINS.get(r.near_event, ()):
+            return None
+        return name
+
     def vanishing_margin(self, last, hist):
         """Name of the margin that vanishes at the branch end, or ``None``.
 
