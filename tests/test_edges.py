@@ -496,3 +496,28 @@ def test_a_branch_end_explained_by_its_event_is_named_without_other_routes(hip_e
     # far from the end no margin is small: not explained either
     mid = periodic_orbit(BENCHMARK, "fixed_hip", 20.0, describe_orbit=False)
     assert br.explained_end(mid, flight) is None
+
+
+def test_an_edge_where_the_stable_cycle_is_lost_is_named_by_its_vanishing_margin():
+    """The extended benchmark's middle band ends near 16.21 rad/s where the trailing
+    leg's force dip in double support reaches zero: liftoff jumps to the dip, and no
+    orbit is found just below. The edge is put between the band's last orbit and the
+    first failure, to the resolution, and named by that margin."""
+    r = min_stride_frequency(BENCHMARK, "extended")
+    lost = [e for e in r.special_points if "no_orbit_found" in e.evidence]
+    assert lost, r.summary()
+    e = lost[0]
+    assert e.kind == "grazing" and e.event == "trailing_force_dip"
+    assert e.precision <= 0.01 and e.bracket[0] <= e.omega <= e.bracket[1]
+    assert e.value == e.evidence["margin_last"] > 0  # the margin, not the multiplier beyond
+    assert any(e.bracket[0] - 1e-9 <= f <= e.bracket[1] + 1e-9 for f in e.evidence["no_orbit_found"])
+    # the band above ends there, at a stable orbit with almost no dip force left
+    band = next(b for b in r.bands if b.lower is e)
+    assert band.low_orbit.stable and abs(band.omega_low - e.bracket[1]) < 1e-9
+    assert 0 < band.low_orbit.margins["trailing_force_dip"].value < 0.01 * 9.81
+    # continuation from the band's last orbit loses the cycle within the bracket
+    lost_at = periodic_orbit(BENCHMARK, "extended", e.bracket[0], guess=band.low_orbit.state,
+                             describe_orbit=False)
+    assert not lost_at.exists
+    # the edge is a special point between the bands, and the lowest band is unaffected
+    assert r.bands[-1].upper.kind == "torus" and r.bands[-1].omega_high < e.bracket[0]

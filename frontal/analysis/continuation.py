@@ -183,7 +183,9 @@ class Edge:
     def value(self) -> float:
         """The evidence in one number: the critical multiplier's modulus on the unstable
         side, or the vanishing margin's value at the last orbit before the edge."""
-        for k in ("mu_unstable", "margin_last"):
+        keys = ("margin_last", "mu_unstable") if self.kind in ("grazing", "fall") else (
+            "mu_unstable", "margin_last")
+        for k in keys:
             if k in self.evidence:
                 v = self.evidence[k]
                 return float(abs(v)) if k.startswith("mu") else float(v)

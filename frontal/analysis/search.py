@@ -212,6 +212,10 @@ MAX_JUMPS = 4
 """Steps per walk shortened to land just before a margin's predicted zero."""
 
 
+MAX_EDGE_FAILURES = 8
+"""Solves without an orbit that an edge location spends before it settles for the bracket."""
+
+
 PREDICTOR_POINTS = 5
 """Orbits the walk's predictor extrapolates through (a quartic)."""
 
@@ -607,11 +611,40 @@ class _Branch:
         estimate closes the bracket at once, a wrong one leaves an orbit next
         to the crossing for a better one, so a smooth crossing is located in
         two to four solves.
+
+        Where no orbit is found between them (the cycle the stable side
+        follows ceases to exist, e.g. where an event margin vanishes and the
+        contact sequence changes), each side is narrowed towards the
+        failures from its own orbits, and the edge is put where the stable
+        side's cycle is lost (:meth:`_lost_edge`).
         """
         res = self.s.resolution
         width_before = math.inf
         k = 0
+        fails = []  # frequencies between a and b where no orbit was found
         while abs(a.omega - b.omega) > res and self.nsolves < self.s.max_points:
+            inside = [f for f in fails if b.omega < f < a.omega]
+            if inside:
+                if len(fails) >= MAX_EDGE_FAILURES:
+                    break
+                hi_f, lo_f = max(inside), min(inside)
+                targets = [(0.5 * (a.omega + hi_f), a)] if a.omega - hi_f > res else []
+                if lo_f - b.omega > res:
+                    targets.append((0.5 * (lo_f + b.omega), b))
+                if not targets:
+                    break
+                for om, side in targets:
+                    r = self.solve(om, side.state, side.jacobian, route="bisection")
+                    if not r.exists:
+                        self.rows.append(_row(r, "bisection", False))
+                        fails.append(om)
+                        continue
+                    self.accept(r, "bisection")
+                    if r.stable == a.stable:
+                        a = r
+                    else:
+                        b = r
+                continue
             k += 1
             lo, hi = b.omega, a.omega
             c = self._crossing(a, b)
@@ -622,23 +655,23 @@ class _Branch:
             # leaves a point next to the crossing for the next estimate when not
             c = min(max(c, lo + 0.5 * res), hi - 0.5 * res)
             targets = [t for t in (c + 0.45 * res, c - 0.45 * res) if lo < t < hi]
-            failed = False
             for om in targets:
                 if not (b.omega < om < a.omega):
                     continue
                 r = self._solve_between(om, a, b)
                 if not r.exists:
                     self.rows.append(_row(r, "bisection", False))
-                    failed = True
+                    fails.append(om)
                     break
                 self.accept(r, "bisection")
                 if r.stable == a.stable:
                     a = r
                 else:
                     b = r
-            if failed:
-                break
         sta, uns = (a, b) if a.stable else (b, a)
+        inside = [f for f in fails if b.omega < f < a.omega]
+        if inside:
+            return self._lost_edge(a, b, sta, uns, inside), sta
         kind = _kind(uns.multipliers)
         ma, mb = a.max_multiplier, b.max_multiplier
         om = a.omega + (1.0 - ma) * (b.omega - a.omega) / (mb - ma) if mb != ma else a.omega
@@ -647,6 +680,28 @@ class _Branch:
                     evidence={"mu_stable": _dominant(sta), "mu_unstable": _dominant(uns),
                               "mu_above": _dominant(a), "mu_below": _dominant(b)},
                     precision=a.omega - b.omega), sta
+
+    def _lost_edge(self, a, b, sta, uns, fails):
+        """Edge where the stable side's cycle is lost: no orbit was found at ``fails``.
+
+        The stable cycle is followed to within the resolution of the nearest
+        failure; the edge lies between them. Named ``grazing`` by the margin
+        that vanishes at the stable side's last orbit (the contact sequence
+        changes there), else by the unstable side's dominant multiplier.
+        """
+        near = max(fails) if sta is a else min(fails)
+        lo, hi = sorted((near, sta.omega))
+        name = self.vanishing_margin(sta, [])
+        ev = {"mu_stable": _dominant(sta), "mu_unstable": _dominant(uns),
+              "mu_above": _dominant(a), "mu_below": _dominant(b),
+              "no_orbit_found": sorted(fails), "other_side": uns.omega}
+        if name is not None:
+            ev.update(margin_last=sta.margins[name].value, margin_unit=sta.margins[name].unit)
+            kind = "fall" if name == "tilt_margin" else "grazing"
+            return Edge(kind, 0.5 * (lo + hi), (lo, hi), event=name, evidence=ev,
+                        precision=hi - lo)
+        return Edge(_kind(uns.multipliers), 0.5 * (lo + hi), (lo, hi), evidence=ev,
+                    precision=hi - lo)
 
     def run(self):
         top = self.first_orbit()
@@ -688,10 +743,13 @@ class _Branch:
     @staticmethod
     def _edge_between(edges, a, b):
         # the bisection points are in the sorted list: the edge whose bracket
-        # holds this neighbouring pair
+        # holds this neighbouring pair, or lies between them (an edge where the
+        # stable cycle is lost is bracketed by its last orbit and a failure)
+        lo, hi = min(a.omega, b.omega), max(a.omega, b.omega)
         for (oa, ob), (e, _) in edges.items():
-            if e.bracket[0] <= min(a.omega, b.omega) + 1e-12 and \
-                    e.bracket[1] >= max(a.omega, b.omega) - 1e-12:
+            holds = e.bracket[0] <= lo + 1e-12 and e.bracket[1] >= hi - 1e-12
+            within = e.bracket[0] >= lo - 1e-12 and e.bracket[1] <= hi + 1e-12
+            if holds or within:
                 return e
         kind = _kind((b if not b.stable else a).multipliers)
         return Edge(kind, 0.5 * (a.omega + b.omega), (b.omega, a.omega),
