@@ -17,6 +17,14 @@ The step-size control and the dense output are those of Dormand & Prince
 (1980) as used by ``scipy.integrate.RK45``; events are located on the
 dense output by the Illinois method (safeguarded by bisection), so the flow map is smooth in the
 initial state (needed for finite-difference Jacobians).
+
+The right-hand side depends on time through the neutral-length clocks of
+:mod:`frontal.dynamics.gait` (offsets ``psi`` and ``psi + 1/2``, a set the
+mirror leaves unchanged), whose profile has breakpoints where a higher
+derivative jumps. A step straddling one loses the method's order, so steps are
+clipped to end exactly on each breakpoint (:func:`~frontal.dynamics.gait.next_breakpoint`).
+The right-hand side itself is continuous there, so the last stage of the
+clipped step still serves as the first of the next (FSAL).
 """
 from __future__ import annotations
 
@@ -24,6 +32,7 @@ import numpy as np
 from numba import njit
 
 from . import status as st
+from .gait import next_breakpoint
 
 _C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0])
 _A = np.array([
@@ -122,6 +131,8 @@ def integrate(rhs, guards, reset, y0, phase0, psi0, p, t0, t1, rtol, atol,
     for i in range(MAX_GUARDS):
         if g_old[i] < 0.0:
             g_old[i] = 0.0  # a guard starting at its boundary is armed
+    t_bp = next_breakpoint(t, psi, p)
+    t_last_bp = t1 - 1e-12 * max(1.0, abs(t1))  # a breakpoint past this is t1 itself
     steps = 0
     while t < t1 and status == 0:
         if steps >= max_steps:
@@ -132,6 +143,13 @@ def integrate(rhs, guards, reset, y0, phase0, psi0, p, t0, t1, rtol, atol,
         if h < 1e-14 * max(1.0, abs(t)):
             status = st.STEP_TOO_SMALL
             break
+        # a step ends exactly on the next breakpoint of the clocks
+        h_free = h
+        t_new = t + h
+        clipped = t_bp < t_last_bp and t_new >= t_bp
+        if clipped:
+            h = t_bp - t
+            t_new = t_bp
         # --- one Dormand-Prince step (FSAL: K[0] holds f(t, y)) ---
         for s in range(1, 6):
             for i in range(n):
@@ -145,7 +163,7 @@ def integrate(rhs, guards, reset, y0, phase0, psi0, p, t0, t1, rtol, atol,
             for j in range(6):
                 acc += B[j] * K[j, i]
             ynew[i] = y[i] + h * acc
-        rhs(phase, t + h, ynew, psi, p, K[6])
+        rhs(phase, t_new, ynew, psi, p, K[6])
         nfev += 6
         err = 0.0
         for i in range(nerr):
@@ -166,7 +184,7 @@ def integrate(rhs, guards, reset, y0, phase0, psi0, p, t0, t1, rtol, atol,
             continue
         steps += 1
         # --- accepted: look for guard crossings inside the step ---
-        guards(phase, t + h, ynew, psi, p, g_new)
+        guards(phase, t_new, ynew, psi, p, g_new)
         first = -1
         x_first = 2.0
         for k in range(MAX_GUARDS):
@@ -249,8 +267,12 @@ def integrate(rhs, guards, reset, y0, phase0, psi0, p, t0, t1, rtol, atol,
             for i in range(MAX_GUARDS):
                 if g_old[i] < 0.0:
                     g_old[i] = 0.0
+            t_bp = next_breakpoint(t, psi, p)
+            clipped = False
         else:
-            t = t + h
+            t = t_new
+            if clipped:
+                t_bp = next_breakpoint(t, psi, p)
             y[:] = ynew
             for i in range(n):
                 K[0, i] = K[6, i]
@@ -264,6 +286,8 @@ def integrate(rhs, guards, reset, y0, phase0, psi0, p, t0, t1, rtol, atol,
                 n_rec += 1
         fac = 10.0 if err == 0.0 else min(10.0, max(0.2, 0.9 * err ** -0.2))
         h *= fac
+        if clipped and h < h_free:
+            h = h_free  # the clip, not the error, set the last step
     return (y, t, phase, psi, status, n_td, n_sw, nfev, rec_t, rec_y, rec_phase, rec_psi,
             n_rec, ev_t, ev_kind, n_ev)
 
@@ -341,7 +365,8 @@ def specialised_source(model_module: str) -> str:
         "import numpy as np\n"
         "from numba import njit\n\n"
         "from .. import status as st\n"
-        "from ..engine import MAX_GUARDS, _A, _B, _C, _E, _P, _dense\n" + imports,
+        "from ..engine import MAX_GUARDS, _A, _B, _C, _E, _P, _dense\n"
+        "from ..gait import next_breakpoint\n" + imports,
         _bind(inspect.getsource(integrate), plain),
         var_rhs,
         _bind(inspect.getsource(var.var_guards), plain),

@@ -5,6 +5,7 @@ from numba import njit
 
 from .. import status as st
 from ..engine import MAX_GUARDS, _A, _B, _C, _E, _P, _dense
+from ..gait import next_breakpoint
 from ..variational import H_REL, _dim
 from .extended import guards as _guards, jac as _jac, reset as _reset, rhs as _rhs
 
@@ -68,6 +69,8 @@ def integrate(y0, phase0, psi0, p, t0, t1, rtol, atol,
     for i in range(MAX_GUARDS):
         if g_old[i] < 0.0:
             g_old[i] = 0.0  # a guard starting at its boundary is armed
+    t_bp = next_breakpoint(t, psi, p)
+    t_last_bp = t1 - 1e-12 * max(1.0, abs(t1))  # a breakpoint past this is t1 itself
     steps = 0
     while t < t1 and status == 0:
         if steps >= max_steps:
@@ -78,6 +81,13 @@ def integrate(y0, phase0, psi0, p, t0, t1, rtol, atol,
         if h < 1e-14 * max(1.0, abs(t)):
             status = st.STEP_TOO_SMALL
             break
+        # a step ends exactly on the next breakpoint of the clocks
+        h_free = h
+        t_new = t + h
+        clipped = t_bp < t_last_bp and t_new >= t_bp
+        if clipped:
+            h = t_bp - t
+            t_new = t_bp
         # --- one Dormand-Prince step (FSAL: K[0] holds f(t, y)) ---
         for s in range(1, 6):
             for i in range(n):
@@ -91,7 +101,7 @@ def integrate(y0, phase0, psi0, p, t0, t1, rtol, atol,
             for j in range(6):
                 acc += B[j] * K[j, i]
             ynew[i] = y[i] + h * acc
-        _rhs(phase, t + h, ynew, psi, p, K[6])
+        _rhs(phase, t_new, ynew, psi, p, K[6])
         nfev += 6
         err = 0.0
         for i in range(nerr):
@@ -112,7 +122,7 @@ def integrate(y0, phase0, psi0, p, t0, t1, rtol, atol,
             continue
         steps += 1
         # --- accepted: look for guard crossings inside the step ---
-        _guards(phase, t + h, ynew, psi, p, g_new)
+        _guards(phase, t_new, ynew, psi, p, g_new)
         first = -1
         x_first = 2.0
         for k in range(MAX_GUARDS):
@@ -195,8 +205,12 @@ def integrate(y0, phase0, psi0, p, t0, t1, rtol, atol,
             for i in range(MAX_GUARDS):
                 if g_old[i] < 0.0:
                     g_old[i] = 0.0
+            t_bp = next_breakpoint(t, psi, p)
+            clipped = False
         else:
-            t = t + h
+            t = t_new
+            if clipped:
+                t_bp = next_breakpoint(t, psi, p)
             y[:] = ynew
             for i in range(n):
                 K[0, i] = K[6, i]
@@ -210,6 +224,8 @@ def integrate(y0, phase0, psi0, p, t0, t1, rtol, atol,
                 n_rec += 1
         fac = 10.0 if err == 0.0 else min(10.0, max(0.2, 0.9 * err ** -0.2))
         h *= fac
+        if clipped and h < h_free:
+            h = h_free  # the clip, not the error, set the last step
     return (y, t, phase, psi, status, n_td, n_sw, nfev, rec_t, rec_y, rec_phase, rec_psi,
             n_rec, ev_t, ev_kind, n_ev)
 
@@ -372,6 +388,8 @@ def integrate_variational(y0, phase0, psi0, p, t0, t1, rtol, atol,
     for i in range(MAX_GUARDS):
         if g_old[i] < 0.0:
             g_old[i] = 0.0  # a guard starting at its boundary is armed
+    t_bp = next_breakpoint(t, psi, p)
+    t_last_bp = t1 - 1e-12 * max(1.0, abs(t1))  # a breakpoint past this is t1 itself
     steps = 0
     while t < t1 and status == 0:
         if steps >= max_steps:
@@ -382,6 +400,13 @@ def integrate_variational(y0, phase0, psi0, p, t0, t1, rtol, atol,
         if h < 1e-14 * max(1.0, abs(t)):
             status = st.STEP_TOO_SMALL
             break
+        # a step ends exactly on the next breakpoint of the clocks
+        h_free = h
+        t_new = t + h
+        clipped = t_bp < t_last_bp and t_new >= t_bp
+        if clipped:
+            h = t_bp - t
+            t_new = t_bp
         # --- one Dormand-Prince step (FSAL: K[0] holds f(t, y)) ---
         for s in range(1, 6):
             for i in range(n):
@@ -395,7 +420,7 @@ def integrate_variational(y0, phase0, psi0, p, t0, t1, rtol, atol,
             for j in range(6):
                 acc += B[j] * K[j, i]
             ynew[i] = y[i] + h * acc
-        var_rhs(phase, t + h, ynew, psi, p, K[6])
+        var_rhs(phase, t_new, ynew, psi, p, K[6])
         nfev += 6
         err = 0.0
         for i in range(nerr):
@@ -416,7 +441,7 @@ def integrate_variational(y0, phase0, psi0, p, t0, t1, rtol, atol,
             continue
         steps += 1
         # --- accepted: look for guard crossings inside the step ---
-        var_guards(phase, t + h, ynew, psi, p, g_new)
+        var_guards(phase, t_new, ynew, psi, p, g_new)
         first = -1
         x_first = 2.0
         for k in range(MAX_GUARDS):
@@ -499,8 +524,12 @@ def integrate_variational(y0, phase0, psi0, p, t0, t1, rtol, atol,
             for i in range(MAX_GUARDS):
                 if g_old[i] < 0.0:
                     g_old[i] = 0.0
+            t_bp = next_breakpoint(t, psi, p)
+            clipped = False
         else:
-            t = t + h
+            t = t_new
+            if clipped:
+                t_bp = next_breakpoint(t, psi, p)
             y[:] = ynew
             for i in range(n):
                 K[0, i] = K[6, i]
@@ -514,6 +543,8 @@ def integrate_variational(y0, phase0, psi0, p, t0, t1, rtol, atol,
                 n_rec += 1
         fac = 10.0 if err == 0.0 else min(10.0, max(0.2, 0.9 * err ** -0.2))
         h *= fac
+        if clipped and h < h_free:
+            h = h_free  # the clip, not the error, set the last step
     return (y, t, phase, psi, status, n_td, n_sw, nfev, rec_t, rec_y, rec_phase, rec_psi,
             n_rec, ev_t, ev_kind, n_ev)
 
