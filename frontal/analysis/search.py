@@ -559,13 +559,12 @@ class _Branch:
 
     # ------------------------------------------------------------ stability edges
     def _solve_between(self, om, a, b):
+        """One solve at ``om`` from the interpolated state, with the nearer side's
+        Jacobian as the chord matrix (a failure is narrowed from each side, see
+        :meth:`locate_edge`, rather than retried here)."""
         near = a if abs(om - a.omega) <= abs(om - b.omega) else b
         guess = a.state + (b.state - a.state) * (om - a.omega) / (b.omega - a.omega)
-        r = self.solve(om, guess, near.jacobian, route="bisection")
-        if not r.exists:
-            r2 = self.solve(om, near.state, None, route="bisection")
-            r = r2 if r2.exists else r
-        return r
+        return self._call(om, "bisection", guess=guess, _jacobian=near.jacobian)
 
     def _crossing(self, a, b):
         """Where max|mu| = 1 between ``a`` (above) and ``b`` (below), by interpolation.
@@ -634,7 +633,7 @@ class _Branch:
                 if not targets:
                     break
                 for om, side in targets:
-                    r = self.solve(om, side.state, side.jacobian, route="bisection")
+                    r = self._call(om, "bisection", guess=side.state, _jacobian=side.jacobian)
                     if not r.exists:
                         self.rows.append(_row(r, "bisection", False))
                         fails.append(om)
