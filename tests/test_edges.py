@@ -521,3 +521,23 @@ def test_an_edge_where_the_stable_cycle_is_lost_is_named_by_its_vanishing_margin
     assert not lost_at.exists
     # the edge is a special point between the bands, and the lowest band is unaffected
     assert r.bands[-1].upper.kind == "torus" and r.bands[-1].omega_high < e.bracket[0]
+
+
+def test_chord_matrix_extrapolates_the_jacobians_to_third_order():
+    """Along a smooth branch the quadratic through three exact Jacobians is far closer
+    to the Jacobian at the next step than the line through two (error ~ h^3 vs h^2),
+    and it falls back to the line where the orbits are crowded against the step."""
+    from frontal.analysis.search import _Branch
+
+    seq, g = [], None
+    for om in (20.9, 20.6, 20.3):
+        r = periodic_orbit(BENCHMARK, "fixed_hip", om, guess=g, describe_orbit=False)
+        g = r.state
+        seq.append(r)
+    exact = periodic_orbit(BENCHMARK, "fixed_hip", 20.0, guess=g, describe_orbit=False).jacobian
+    quad = _Branch.chord(seq, 20.0)
+    line = _Branch.chord(seq[-2:], 20.0)
+    e_quad, e_line = np.max(np.abs(quad - exact)), np.max(np.abs(line - exact))
+    assert e_quad < 0.3 * e_line, (e_quad, e_line)
+    # crowded: a step of 3 rad/s from orbits 0.3 apart takes the line through the last two
+    assert np.allclose(_Branch.chord(seq, 17.3), _Branch.chord(seq[-2:], 17.3))

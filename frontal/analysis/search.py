@@ -219,6 +219,9 @@ MAX_EDGE_FAILURES = 8
 PREDICTOR_POINTS = 5
 """Orbits the walk's predictor extrapolates through (a quartic)."""
 
+CHORD_POINTS = 3
+"""Orbits whose exact Jacobians the chord matrix extrapolates through (a quadratic)."""
+
 
 class _Branch:
     """The stride-frequency continuation of one cycle (see :func:`min_stride_frequency`)."""
@@ -350,12 +353,30 @@ class _Branch:
 
     @staticmethod
     def chord(seq, om):
-        """Chord matrix for Newton at ``om``: the last two exact Jacobians extrapolated."""
-        a = seq[-1]
-        if len(seq) < 2 or a.jacobian is None or seq[-2].jacobian is None:
-            return a.jacobian
-        b = seq[-2]
-        return a.jacobian + (a.jacobian - b.jacobian) * (om - a.omega) / (a.omega - b.omega)
+        """Chord matrix for Newton at ``om``: the last exact Jacobians extrapolated.
+
+        A quadratic through the last :data:`CHORD_POINTS` orbits' Jacobians
+        (a line where they are crowded against the step, as in
+        :meth:`predictor`, or where fewer have one).
+        """
+        pts = []
+        for r in reversed(seq[-CHORD_POINTS:]):
+            if r.jacobian is None:
+                break
+            pts.append(r)
+        if not pts:
+            return seq[-1].jacobian
+        h = abs(om - pts[0].omega)
+        while len(pts) > 2 and abs(pts[0].omega - pts[-1].omega) < 0.9 * (len(pts) - 1) * h:
+            pts = pts[:-1]
+        J = 0.0
+        for i, a in enumerate(pts):  # Lagrange form
+            w = 1.0
+            for j, b in enumerate(pts):
+                if j != i:
+                    w *= (om - b.omega) / (a.omega - b.omega)
+            J = J + w * a.jacobian
+        return J
 
     def _margin_root(self, seq, h):
         """Where the margin closest to zero is predicted to vanish (secant), if within ``h``."""
