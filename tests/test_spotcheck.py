@@ -238,6 +238,26 @@ def _why_inverse(key):
     return 1
 
 
+def _liftoff_tangency(key):
+    """The search's edge and the cycle followed up from 16.0 rad/s, recomputed (chapter 14)."""
+    from frontal.book.studies_edges import _follow_sheet
+
+    df, meta = _table(key)
+    prm = meta["parameters"]
+    r = min_stride_frequency(BENCHMARK, "extended")
+    lost = [e for e in r.special_points if "no_orbit_found" in e.evidence]
+    assert lost and lost[0].kind == df.edge_kind.iloc[0] and lost[0].event == df.edge_event.iloc[0]
+    _same_edge(lost[0].omega, float(df.edge_omega.iloc[0]), 0.01)
+    rows, end = _follow_sheet(BENCHMARK, *prm["below"], prm["steps"], 15.5)
+    below = df[df.sheet == "from below"].sort_values("omega")
+    assert abs(end - float(below.lost_at.iloc[0])) <= 1.0001 * prm["steps"][1], (end, below.lost_at)
+    for ours, theirs in ((rows[0], below.iloc[0]), (rows[-1], below.iloc[-1])):
+        assert abs(ours["omega"] - theirs.omega) < 1e-9
+        assert abs(ours["max_multiplier"] - theirs.max_multiplier) <= 1e-4 * theirs.max_multiplier
+        assert abs(ours["liftoff_rate"] - theirs.liftoff_rate) <= 1e-3 * abs(theirs.liftoff_rate)
+    return 2
+
+
 CHECKS = {
     **{k: _sweep_rows for k in ("mass_sweep", "inertia_sweep", "stiffness_sweep",
                                 "leg_length_sweep", "hip_width_sweep", "random_models_seed1",
@@ -252,6 +272,7 @@ CHECKS = {
     "linear_branches": _linear_rows, "linear_convergence": _linear_rows,
     "linear_cohort_seed1": _linear_edges, "linear_scaling": _linear_edges,
     "why_gains": _why_gains, "edge_margins": _edge_margins, "why_inverse": _why_inverse,
+    "liftoff_tangency": _liftoff_tangency,
 }
 
 COMMITTED = sorted(p.stem for p in Path(DATA_DIR).glob("*.json") if not p.stem.endswith(".quick"))

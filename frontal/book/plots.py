@@ -377,3 +377,49 @@ def band_figure(df, case, ax=None):
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     return ax
+
+
+def liftoff_tangency_figure(df, fig=None):
+    """The extended benchmark's cycle on both sides of the gap near 16.2 rad/s.
+
+    ``df``: rows of :func:`frontal.book.studies_edges.liftoff_tangency_study`.
+    (a) largest |mu| of each side's cycle, (b) the trailing leg's force at its
+    dip in double support (cycle from above), (c) that force's rate at
+    liftoff. The search's edge bracket is shaded; crosses mark where each
+    side's cycle is lost. Returns the figure.
+    """
+    import matplotlib.pyplot as plt
+
+    fig = fig or plt.figure(figsize=(10, 3.3))
+    axes = fig.subplots(1, 3, sharex=True)
+    colors = {"from above": "C0", "from below": "C1"}
+    lo, hi = float(df.edge_low.iloc[0]), float(df.edge_high.iloc[0])
+    for sheet, g in df.groupby("sheet", sort=False):
+        g = g.sort_values("omega")
+        c = colors.get(sheet, "C2")
+        st_ = g.stable.astype(bool).to_numpy()
+        mu = g.max_multiplier.to_numpy()
+        axes[0].plot(g.omega, np.where(st_, mu, np.nan), "-", color=c, label=f"{sheet}, stable")
+        axes[0].plot(g.omega, np.where(st_, np.nan, mu), ":", color=c, label=f"{sheet}, unstable")
+        axes[1].plot(g.omega, g.dip_force, ".-", ms=2, color=c, label=sheet)
+        axes[2].plot(g.omega, g.liftoff_rate, ".-", ms=2, color=c, label=sheet)
+        lost = float(g.lost_at.iloc[0])
+        for ax in axes:
+            ax.axvline(lost, color=c, lw=0.6, ls="--")
+    axes[0].axhline(1.0, color="k", lw=0.8)
+    axes[0].set_yscale("log")
+    axes[0].set_ylabel(r"largest $|\mu|$")
+    axes[1].axhline(0.0, color="k", lw=0.8)
+    axes[1].set_ylabel("trailing-leg force at its dip (N)", fontsize=8)
+    axes[2].axhline(0.0, color="k", lw=0.8)
+    axes[2].set_ylabel("trailing-leg force rate at liftoff (N/s)", fontsize=8)
+    for k, ax in enumerate(axes):
+        ax.axvspan(lo, hi, color="C3", alpha=0.12, lw=0)
+        ax.set_xlabel(r"stride frequency $\omega_s$ (rad/s)")
+        ax.grid(alpha=0.3)
+        ax.set_title(f"({'abc'[k]})", fontsize=9, loc="left")
+    axes[0].legend(fontsize=6)
+    om = df.omega
+    axes[0].set_xlim(max(om.min(), lo - 0.08), min(om.max(), hi + 0.06))
+    fig.tight_layout()
+    return fig

@@ -3,6 +3,9 @@
 * :func:`edge_margin_study`: two followed branches with their event margins,
   a fixed-ankle set whose band ends in flight (a grazing edge) and the
   fixed-hip benchmark (flip edges), cached.
+* :func:`liftoff_tangency_study`: the extended benchmark's cycle followed
+  from both sides into the gap near 16.2 rad/s where it is lost (the
+  trailing leg's liftoff grazes), cached.
 * :func:`edge_kinds`: the count of lower-edge kinds in every cached study.
 * :func:`rule_comparison`: the ledger's verdicts for claims C14-C19 with
   omega_s,min from the lowest stable band (the baseline) and from the first
@@ -177,3 +180,104 @@ def swing_pd_rows(conventions: pd.DataFrame) -> pd.DataFrame:
                         "omega_min_first_band", "omega_ref", "max_multiplier_ref", "bands")
             if c in g]
     return g[cols]
+
+
+def _liftoff_force_rate(ctx, x, model) -> float:
+    """d/dt of the trailing leg's normal force at its liftoff (N/s), one-sided.
+
+    From the force 1e-5 s and 2e-5 s before liftoff: F(-d) = a d - b d^2 / 2
+    gives the rate a = (4 F(-d) - F(-2d)) / (2 d) (the force falls to zero,
+    so the rate at liftoff is the slope of that descent, reported positive).
+    """
+    import numpy as np
+
+    from ..analysis.orbits import describe
+
+    d, _ = describe(ctx, x)
+    if not d:
+        return float("nan")
+    t_lo, dt = d["liftoff"], 1e-5
+    f = []
+    for k in (1, 2):
+        out = ctx.flow(x, t1=t_lo - k * dt)
+        g = np.zeros(4)
+        model.guards(out[2], t_lo - k * dt, out[0], out[3], ctx.p, g)
+        f.append(g[0])
+    return float((4 * f[0] - f[1]) / (2 * dt))
+
+
+def _follow_sheet(params, start, stop, steps, seed_from):
+    """Orbits from ``start`` towards ``stop`` (rad/s) with the step ``steps[0]``, then
+    ``steps[1]`` within ``5 steps[0]`` of ``stop`` and beyond, until the cycle is lost.
+    Warm-started along the way from a cycle found at ``seed_from`` (rad/s)."""
+    import math
+
+    import numpy as np
+
+    from ..analysis.orbits import MapContext
+    from ..dynamics.models import get_model
+    from ..analysis.orbits import periodic_orbit
+
+    model = get_model("extended")
+    sign = 1.0 if stop > start else -1.0
+    r = periodic_orbit(params, "extended", seed_from, describe_orbit=False)
+    for om in np.linspace(seed_from, start, 6)[1:]:
+        r = periodic_orbit(params, "extended", float(om), guess=r.state, describe_orbit=False)
+    rows, om = [], start
+    lost = math.nan
+    while True:
+        q = periodic_orbit(params, "extended", om, guess=r.state, describe_orbit=False)
+        if not q.exists:
+            lost = om
+            break
+        r = q
+        ctx = MapContext.build(params, "extended", om)
+        dip = r.margins.get("trailing_force_dip")
+        rows.append({"omega": om, "max_multiplier": r.max_multiplier, "stable": r.stable,
+                     "dip_force": dip.value if dip is not None else math.nan,
+                     "liftoff_rate": _liftoff_force_rate(ctx, r.state, model),
+                     "liftoff_at_dip": dip is None})
+        h = steps[0] if sign * (stop - om) > 5 * steps[0] else steps[1]
+        om = om + sign * h
+        if len(rows) > 2000:
+            break
+    return rows, lost
+
+
+def liftoff_tangency_study(recompute=False, quick=False):
+    """The extended benchmark's cycle on both sides of the gap near 16.2 rad/s.
+
+    Followed down from 16.4 rad/s (the middle band) and up from 16.0 rad/s (the
+    lowest band) in small steps until each is lost: largest |mu|, the trailing
+    leg's force at its dip in double support (``dip_force``: absent where
+    liftoff happens at the dip itself) and the force's rate at liftoff. One
+    row per orbit, with the search's edge between them in every row.
+    """
+    from .studies import _cached
+
+    steps = (0.01, 0.001) if quick else (0.004, 0.0002)
+    p = {"params": BENCHMARK, "model": "extended", "above": [16.4, 16.2], "below": [16.0, 16.22],
+         "steps": list(steps)}
+
+    def compute():
+        r = min_stride_frequency(BENCHMARK, "extended")
+        lost = [e for e in r.special_points if "no_orbit_found" in e.evidence]
+        e = lost[0] if lost else None
+        out = []
+        for sheet, (a, b), seed in (("from above", p["above"], 17.0),
+                                    ("from below", p["below"], 15.5)):
+            rows, end = _follow_sheet(BENCHMARK, a, b, steps, seed)
+            for row in rows:
+                row.update(sheet=sheet, lost_at=end)
+            out += rows
+        df = pd.DataFrame(out)
+        df["edge_kind"] = e.kind if e else ""
+        df["edge_event"] = (e.event or "") if e else ""
+        df["edge_omega"] = e.omega if e else float("nan")
+        df["edge_low"] = e.bracket[0] if e else float("nan")
+        df["edge_high"] = e.bracket[1] if e else float("nan")
+        df["omega_min"] = r.omega
+        df["bands"] = r.bands_text()
+        return df
+
+    return _cached("liftoff_tangency", p, compute, recompute, quick)
