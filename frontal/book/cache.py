@@ -155,7 +155,7 @@ def file_lock(directory, name: str, shared: bool = False, timeout: float = 3600.
 # ---------------------------------------------------------------------------
 # fingerprints
 # ---------------------------------------------------------------------------
-INFRASTRUCTURE = ("frontal.book.cache", "frontal.dynamics.validation", "frontal.book.reproduce", "frontal.book.claims",
+INFRASTRUCTURE = ("frontal.book.cache", "frontal.book.pools", "frontal.dynamics.validation", "frontal.book.reproduce", "frontal.book.claims",
                   "frontal.book.plots", "frontal.cli")
 """Modules that store, check or show results without changing them: left out of the
 study part of a fingerprint."""
@@ -590,8 +590,11 @@ def cached(key: str, params, compute: Callable[[], pd.DataFrame], recompute: boo
 
 
 def _compute_and_save(cache: Cache, params, compute, code) -> CacheEntry:
+    from . import pools
+
     t0 = time.perf_counter()
-    frame = compute()
+    with pools.shared():  # one process pool for all of a chapter's sweeps (when enabled)
+        frame = compute()
     if not isinstance(frame, pd.DataFrame):
         raise TypeError(f"compute() must return a pandas DataFrame, got {type(frame).__name__}")
     return cache.save(frame, params, runtime=time.perf_counter() - t0, code=code)
