@@ -87,9 +87,9 @@ def _select(chs: list[Path], names) -> list[Path]:
     return sel
 
 
-def run_chapter(nb: Path, out_dir: Path, recompute=False, quick=False, kernel="python3",
-                extra: dict | None = None) -> Path:
-    """Execute one chapter with papermill; returns the executed copy's path."""
+def chapter_parameters(nb: Path, recompute=False, quick=False, extra: dict | None = None) -> dict:
+    """The papermill parameters a chapter is run with: ``recompute``, ``quick`` and
+    ``extra``, kept to those its ``parameters`` cell declares."""
     import papermill as pm
 
     from ..dynamics import validation
@@ -102,11 +102,24 @@ def run_chapter(nb: Path, out_dir: Path, recompute=False, quick=False, kernel="p
         raise ValueError(f"chapter {nb.stem} has no parameter(s) {stray}; its parameters: "
                          f"{', '.join(declared)}")
     params.update(extra or {})
-    params = {k: v for k, v in params.items() if k in declared}
+    return {k: v for k, v in params.items() if k in declared}
+
+
+def _execute(nb: str, out: str, params: dict, kernel: str) -> None:
+    """papermill's run of one chapter (its working directory is the chapter's folder)."""
+    import papermill as pm
+
+    pm.execute_notebook(nb, out, parameters=params, kernel_name=kernel,
+                        cwd=str(Path(nb).parent), progress_bar=False)
+
+
+def run_chapter(nb: Path, out_dir: Path, recompute=False, quick=False, kernel="python3",
+                extra: dict | None = None) -> Path:
+    """Execute one chapter with papermill; returns the executed copy's path."""
+    params = chapter_parameters(nb, recompute, quick, extra)
     out_dir.mkdir(parents=True, exist_ok=True)
     out = out_dir / nb.name
-    pm.execute_notebook(str(nb), str(out), parameters=params, kernel_name=kernel,
-                        cwd=str(nb.parent), progress_bar=False)
+    _execute(str(nb), str(out), params, kernel)
     return out
 
 
@@ -161,12 +174,25 @@ def dependencies(chs: list[Path]) -> dict:
 
 
 def _run_in_process(nb: Path, out_dir: Path, recompute: bool, quick: bool):
-    """Run one chapter in a fresh interpreter: ``(returncode, output, wall seconds)``."""
+    """Run one chapter in a fresh interpreter: ``(returncode, output, wall seconds)``.
+
+    The parameters are checked here; the interpreter imports only papermill (not
+    this package) and starts the chapter's kernel, in which all of a chapter's
+    sweeps share one process pool (:mod:`frontal.book.pools`).
+    """
+    import inspect
+    import json
+
+    from . import pools
+
     t0 = time.perf_counter()
-    code = ("from pathlib import Path; from frontal.book.reproduce import run_chapter; "
-            f"run_chapter(Path({str(nb)!r}), Path({str(out_dir)!r}), recompute={recompute!r}, "
-            f"quick={quick!r})")
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    params = chapter_parameters(nb, recompute, quick)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    code = (f"from pathlib import Path\n{inspect.getsource(_execute)}\n"
+            f"_execute({str(nb)!r}, {str(out_dir / nb.name)!r}, "
+            f"__import__('json').loads({json.dumps(params)!r}), 'python3')")
+    env = {**os.environ, pools.ENV: "1"}
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
     return proc.returncode, (proc.stderr or proc.stdout), time.perf_counter() - t0
 
 
