@@ -175,6 +175,7 @@ def animate(traj, frames=40, interval=60, figsize=(10.0, 5.0), dpi=80, zoom=True
     sx = max(tx1 - tx0, 1e-3)
     sy = max(ty1 - ty0, 1e-3)
     name = MODEL_LABELS.get(traj.model, traj.model)
+    settled = []
 
     def frame(j):
         i = idx[j]
@@ -202,7 +203,15 @@ def animate(traj, frames=40, interval=60, figsize=(10.0, 5.0), dpi=80, zoom=True
             az.grid(alpha=0.3)
             az.legend(fontsize=8, loc="upper right")
             az.set_title("torso, zoomed (axes not to scale)", fontsize=10)
-        fig.tight_layout()
+        if not settled:
+            # every frame has the same limits, ticks, labels and title sizes, so once a
+            # tight_layout leaves the subplot parameters as they were, every later call
+            # would too: skip them (they were most of a frame's drawing time)
+            sp = fig.subplotpars
+            before = (sp.left, sp.right, sp.bottom, sp.top, sp.wspace, sp.hspace)
+            fig.tight_layout()
+            if (sp.left, sp.right, sp.bottom, sp.top, sp.wspace, sp.hspace) == before:
+                settled.append(True)
         return []
 
     anim = FuncAnimation(fig, frame, frames=frames, interval=interval, blit=False)
