@@ -4,44 +4,52 @@ import numpy as np
 from numba import njit
 
 from .. import status as st
-from ..engine import MAX_GUARDS, _A, _B, _C, _E, _P, _dense
+from ..engine import MAX_GUARDS, _A8, _B8, _C8, _E8, _P8, _dense8
 from ..gait import next_breakpoint
 from ..variational import H_REL, _dim
 from .extended import guards as _guards, jac as _jac, reset as _reset, rhs as _rhs
 
+METHOD = 'dop853'
+"""The scheme of these integrators (a key of ``frontal.dynamics.engine.INTEGRATORS``)."""
+RECORD_SAMPLES = 8
 
 
 @njit(cache=True)
 def integrate(y0, phase0, psi0, p, t0, t1, rtol, atol,
               max_touchdowns, record, max_steps):
-    """Integrate the hybrid system from ``t0`` to ``t1``.
+    """:func:`integrate` with Dormand & Prince's 8(5,3) scheme (DOP853) instead of 5(4).
 
-    Returns
-    -------
-    y, t, phase, psi, status, n_touchdown, n_switch, nfev, rec_t, rec_y, rec_phase,
-    rec_psi, n_rec, ev_t, ev_kind, n_ev
-        ``rec_*`` hold every accepted step (and both sides of every event)
-        when ``record`` is true.
+    The coefficients, error norm and step-size factors (safety 0.9, exponent
+    -1/8, within [0.2, 10]) are those of ``scipy.integrate.DOP853``. A step costs
+    12 right-hand sides (its last one, f(t + h, y_new), is the next step's
+    first); the 3 further stages of the 7th-order dense output are computed only
+    in steps in which some guard changed sign. Arguments and returns as
+    :func:`integrate`, except that a record also holds :data:`RECORD_SAMPLES`
+    points of the dense output inside each step (the steps are about five times
+    longer than DOPRI5's, and the event margins are read off the record); a
+    recorded run therefore computes the dense output in every step.
+
     """
-    C = _C
-    A = _A
-    B = _B
-    E = _E
-    P = _P
+    C = _C8
+    A = _A8
+    B = _B8
+    E = _E8
+    P = _P8
     n = y0.shape[0]
     nerr = n  # components under error control
     y = y0.copy()
     t = t0
     phase = phase0
     psi = psi0
-    K = np.zeros((7, n))
+    K = np.zeros((16, n))  # 12 stages, f(t + h, y_new), 3 dense-output stages
+    F = np.zeros((7, n))  # dense-output coefficients of the current step
     ytmp = np.zeros(n)
     ynew = np.zeros(n)
     yd = np.zeros(n)
     g_old = np.zeros(MAX_GUARDS)
     g_new = np.zeros(MAX_GUARDS)
     g_tmp = np.zeros(MAX_GUARDS)
-    nrec = max_steps + 64 if record else 1
+    nrec = (RECORD_SAMPLES + 1) * max_steps + 64 if record else 1
     rec_t = np.zeros(nrec)
     rec_y = np.zeros((nrec, n))
     rec_phase = np.zeros(nrec, dtype=np.int64)
@@ -88,8 +96,8 @@ def integrate(y0, phase0, psi0, p, t0, t1, rtol, atol,
         if clipped:
             h = t_bp - t
             t_new = t_bp
-        # --- one Dormand-Prince step (FSAL: K[0] holds f(t, y)) ---
-        for s in range(1, 6):
+        # --- one DOP853 step (K[0] holds f(t, y), the last step's f(t + h, y_new)) ---
+        for s in range(1, 12):
             for i in range(n):
                 acc = 0.0
                 for j in range(s):
@@ -98,31 +106,65 @@ def integrate(y0, phase0, psi0, p, t0, t1, rtol, atol,
             _rhs(phase, t + C[s] * h, ytmp, psi, p, K[s])
         for i in range(n):
             acc = 0.0
-            for j in range(6):
+            for j in range(12):
                 acc += B[j] * K[j, i]
             ynew[i] = y[i] + h * acc
-        _rhs(phase, t_new, ynew, psi, p, K[6])
-        nfev += 6
-        err = 0.0
+        _rhs(phase, t_new, ynew, psi, p, K[12])
+        nfev += 12
+        # scipy's DOP853 error norm: the 5th-order estimate, tempered by the 3rd
+        e3 = 0.0
+        e5 = 0.0
         for i in range(nerr):
-            acc = 0.0
-            for j in range(7):
-                acc += E[j] * K[j, i]
+            a3 = 0.0
+            a5 = 0.0
+            for j in range(13):
+                a3 += E[0, j] * K[j, i]
+                a5 += E[1, j] * K[j, i]
             sc = atol + rtol * max(abs(y[i]), abs(ynew[i]))
-            e = h * acc / sc
-            err += e * e
-        err = np.sqrt(err / nerr)
+            a3 /= sc
+            a5 /= sc
+            e3 += a3 * a3
+            e5 += a5 * a5
+        if e5 == 0.0 and e3 == 0.0:
+            err = 0.0
+        else:
+            err = h * e5 / np.sqrt((e5 + 0.01 * e3) * nerr)
         if not np.isfinite(err):
             h *= 0.2
             steps += 1
             continue
         if err > 1.0:
-            h *= max(0.2, 0.9 * err ** -0.2)
+            h *= max(0.2, 0.9 * err ** -0.125)
             steps += 1
             continue
         steps += 1
         # --- accepted: look for guard crossings inside the step ---
         _guards(phase, t_new, ynew, psi, p, g_new)
+        crossed = False
+        for k in range(MAX_GUARDS):
+            if g_old[k] >= 0.0 and g_new[k] < 0.0:
+                crossed = True
+        if crossed or record:
+            # an event is to be located (or the step sampled): the 3 extra stages
+            # of the dense output
+            for s in range(13, 16):
+                for i in range(n):
+                    acc = 0.0
+                    for j in range(s):
+                        acc += A[s, j] * K[j, i]
+                    ytmp[i] = y[i] + h * acc
+                _rhs(phase, t + C[s] * h, ytmp, psi, p, K[s])
+            nfev += 3
+            for i in range(n):
+                dy = ynew[i] - y[i]
+                F[0, i] = dy
+                F[1, i] = h * K[0, i] - dy
+                F[2, i] = 2.0 * dy - h * (K[12, i] + K[0, i])
+                for r in range(4):
+                    acc = 0.0
+                    for j in range(16):
+                        acc += P[r, j] * K[j, i]
+                    F[3 + r, i] = h * acc
         first = -1
         x_first = 2.0
         for k in range(MAX_GUARDS):
@@ -141,7 +183,7 @@ def integrate(y0, phase0, psi0, p, t0, t1, rtol, atol,
                     else:
                         xr = (a * fb - b * fa) / (fb - fa)
                         bis = False
-                    _dense(y, h, K, P, xr, yd)
+                    _dense8(y, F, xr, yd)
                     _guards(phase, t + xr * h, yd, psi, p, g_tmp)
                     fr = g_tmp[k]
                     if fr < 0.0:
@@ -159,15 +201,26 @@ def integrate(y0, phase0, psi0, p, t0, t1, rtol, atol,
                     if fr == 0.0:
                         b = xr  # landed on the boundary itself
                         break
-                    if (b - a) * h < 1e-14:
+                    if (b - a) * h < 1e-16 * max(1.0, abs(t)):
                         break
                 xr = b  # the first point past the boundary
                 if xr < x_first:
                     x_first = xr
                     first = k
+        if record:  # points inside the step (up to its event, if any)
+            x_end = x_first if first >= 0 else 1.0
+            for q in range(1, RECORD_SAMPLES + 1):
+                xq = x_end * q / (RECORD_SAMPLES + 1)
+                if n_rec < nrec:
+                    _dense8(y, F, xq, yd)
+                    rec_t[n_rec] = t + xq * h
+                    rec_y[n_rec] = yd
+                    rec_phase[n_rec] = phase
+                    rec_psi[n_rec] = psi
+                    n_rec += 1
         if first >= 0:
             t_ev = t + x_first * h
-            _dense(y, h, K, P, x_first, yd)
+            _dense8(y, F, x_first, yd)
             y[:] = yd
             t = t_ev
             if record and n_rec < nrec:
@@ -213,7 +266,7 @@ def integrate(y0, phase0, psi0, p, t0, t1, rtol, atol,
                 t_bp = next_breakpoint(t, psi, p)
             y[:] = ynew
             for i in range(n):
-                K[0, i] = K[6, i]
+                K[0, i] = K[12, i]
             for i in range(MAX_GUARDS):
                 g_old[i] = g_new[i]
             if record and n_rec < nrec:
@@ -222,7 +275,7 @@ def integrate(y0, phase0, psi0, p, t0, t1, rtol, atol,
                 rec_phase[n_rec] = phase
                 rec_psi[n_rec] = psi
                 n_rec += 1
-        fac = 10.0 if err == 0.0 else min(10.0, max(0.2, 0.9 * err ** -0.2))
+        fac = 10.0 if err == 0.0 else min(10.0, max(0.2, 0.9 * err ** -0.125))
         h *= fac
         if clipped and h < h_free:
             h = h_free  # the clip, not the error, set the last step
@@ -333,34 +386,39 @@ def var_reset(phase, k, t, ya, psi, p):
 @njit(cache=True)
 def integrate_variational(y0, phase0, psi0, p, t0, t1, rtol, atol,
               max_touchdowns, record, max_steps):
-    """Integrate the hybrid system from ``t0`` to ``t1``.
+    """:func:`integrate` with Dormand & Prince's 8(5,3) scheme (DOP853) instead of 5(4).
 
-    Returns
-    -------
-    y, t, phase, psi, status, n_touchdown, n_switch, nfev, rec_t, rec_y, rec_phase,
-    rec_psi, n_rec, ev_t, ev_kind, n_ev
-        ``rec_*`` hold every accepted step (and both sides of every event)
-        when ``record`` is true.
+    The coefficients, error norm and step-size factors (safety 0.9, exponent
+    -1/8, within [0.2, 10]) are those of ``scipy.integrate.DOP853``. A step costs
+    12 right-hand sides (its last one, f(t + h, y_new), is the next step's
+    first); the 3 further stages of the 7th-order dense output are computed only
+    in steps in which some guard changed sign. Arguments and returns as
+    :func:`integrate`, except that a record also holds :data:`RECORD_SAMPLES`
+    points of the dense output inside each step (the steps are about five times
+    longer than DOPRI5's, and the event margins are read off the record); a
+    recorded run therefore computes the dense output in every step.
+
     """
-    C = _C
-    A = _A
-    B = _B
-    E = _E
-    P = _P
+    C = _C8
+    A = _A8
+    B = _B8
+    E = _E8
+    P = _P8
     n = y0.shape[0]
     nerr = _dim(n)
     y = y0.copy()
     t = t0
     phase = phase0
     psi = psi0
-    K = np.zeros((7, n))
+    K = np.zeros((16, n))  # 12 stages, f(t + h, y_new), 3 dense-output stages
+    F = np.zeros((7, n))  # dense-output coefficients of the current step
     ytmp = np.zeros(n)
     ynew = np.zeros(n)
     yd = np.zeros(n)
     g_old = np.zeros(MAX_GUARDS)
     g_new = np.zeros(MAX_GUARDS)
     g_tmp = np.zeros(MAX_GUARDS)
-    nrec = max_steps + 64 if record else 1
+    nrec = (RECORD_SAMPLES + 1) * max_steps + 64 if record else 1
     rec_t = np.zeros(nrec)
     rec_y = np.zeros((nrec, n))
     rec_phase = np.zeros(nrec, dtype=np.int64)
@@ -407,8 +465,8 @@ def integrate_variational(y0, phase0, psi0, p, t0, t1, rtol, atol,
         if clipped:
             h = t_bp - t
             t_new = t_bp
-        # --- one Dormand-Prince step (FSAL: K[0] holds f(t, y)) ---
-        for s in range(1, 6):
+        # --- one DOP853 step (K[0] holds f(t, y), the last step's f(t + h, y_new)) ---
+        for s in range(1, 12):
             for i in range(n):
                 acc = 0.0
                 for j in range(s):
@@ -417,31 +475,65 @@ def integrate_variational(y0, phase0, psi0, p, t0, t1, rtol, atol,
             var_rhs(phase, t + C[s] * h, ytmp, psi, p, K[s])
         for i in range(n):
             acc = 0.0
-            for j in range(6):
+            for j in range(12):
                 acc += B[j] * K[j, i]
             ynew[i] = y[i] + h * acc
-        var_rhs(phase, t_new, ynew, psi, p, K[6])
-        nfev += 6
-        err = 0.0
+        var_rhs(phase, t_new, ynew, psi, p, K[12])
+        nfev += 12
+        # scipy's DOP853 error norm: the 5th-order estimate, tempered by the 3rd
+        e3 = 0.0
+        e5 = 0.0
         for i in range(nerr):
-            acc = 0.0
-            for j in range(7):
-                acc += E[j] * K[j, i]
+            a3 = 0.0
+            a5 = 0.0
+            for j in range(13):
+                a3 += E[0, j] * K[j, i]
+                a5 += E[1, j] * K[j, i]
             sc = atol + rtol * max(abs(y[i]), abs(ynew[i]))
-            e = h * acc / sc
-            err += e * e
-        err = np.sqrt(err / nerr)
+            a3 /= sc
+            a5 /= sc
+            e3 += a3 * a3
+            e5 += a5 * a5
+        if e5 == 0.0 and e3 == 0.0:
+            err = 0.0
+        else:
+            err = h * e5 / np.sqrt((e5 + 0.01 * e3) * nerr)
         if not np.isfinite(err):
             h *= 0.2
             steps += 1
             continue
         if err > 1.0:
-            h *= max(0.2, 0.9 * err ** -0.2)
+            h *= max(0.2, 0.9 * err ** -0.125)
             steps += 1
             continue
         steps += 1
         # --- accepted: look for guard crossings inside the step ---
         var_guards(phase, t_new, ynew, psi, p, g_new)
+        crossed = False
+        for k in range(MAX_GUARDS):
+            if g_old[k] >= 0.0 and g_new[k] < 0.0:
+                crossed = True
+        if crossed or record:
+            # an event is to be located (or the step sampled): the 3 extra stages
+            # of the dense output
+            for s in range(13, 16):
+                for i in range(n):
+                    acc = 0.0
+                    for j in range(s):
+                        acc += A[s, j] * K[j, i]
+                    ytmp[i] = y[i] + h * acc
+                var_rhs(phase, t + C[s] * h, ytmp, psi, p, K[s])
+            nfev += 3
+            for i in range(n):
+                dy = ynew[i] - y[i]
+                F[0, i] = dy
+                F[1, i] = h * K[0, i] - dy
+                F[2, i] = 2.0 * dy - h * (K[12, i] + K[0, i])
+                for r in range(4):
+                    acc = 0.0
+                    for j in range(16):
+                        acc += P[r, j] * K[j, i]
+                    F[3 + r, i] = h * acc
         first = -1
         x_first = 2.0
         for k in range(MAX_GUARDS):
@@ -460,7 +552,7 @@ def integrate_variational(y0, phase0, psi0, p, t0, t1, rtol, atol,
                     else:
                         xr = (a * fb - b * fa) / (fb - fa)
                         bis = False
-                    _dense(y, h, K, P, xr, yd)
+                    _dense8(y, F, xr, yd)
                     var_guards(phase, t + xr * h, yd, psi, p, g_tmp)
                     fr = g_tmp[k]
                     if fr < 0.0:
@@ -478,15 +570,26 @@ def integrate_variational(y0, phase0, psi0, p, t0, t1, rtol, atol,
                     if fr == 0.0:
                         b = xr  # landed on the boundary itself
                         break
-                    if (b - a) * h < 1e-14:
+                    if (b - a) * h < 1e-16 * max(1.0, abs(t)):
                         break
                 xr = b  # the first point past the boundary
                 if xr < x_first:
                     x_first = xr
                     first = k
+        if record:  # points inside the step (up to its event, if any)
+            x_end = x_first if first >= 0 else 1.0
+            for q in range(1, RECORD_SAMPLES + 1):
+                xq = x_end * q / (RECORD_SAMPLES + 1)
+                if n_rec < nrec:
+                    _dense8(y, F, xq, yd)
+                    rec_t[n_rec] = t + xq * h
+                    rec_y[n_rec] = yd
+                    rec_phase[n_rec] = phase
+                    rec_psi[n_rec] = psi
+                    n_rec += 1
         if first >= 0:
             t_ev = t + x_first * h
-            _dense(y, h, K, P, x_first, yd)
+            _dense8(y, F, x_first, yd)
             y[:] = yd
             t = t_ev
             if record and n_rec < nrec:
@@ -532,7 +635,7 @@ def integrate_variational(y0, phase0, psi0, p, t0, t1, rtol, atol,
                 t_bp = next_breakpoint(t, psi, p)
             y[:] = ynew
             for i in range(n):
-                K[0, i] = K[6, i]
+                K[0, i] = K[12, i]
             for i in range(MAX_GUARDS):
                 g_old[i] = g_new[i]
             if record and n_rec < nrec:
@@ -541,7 +644,7 @@ def integrate_variational(y0, phase0, psi0, p, t0, t1, rtol, atol,
                 rec_phase[n_rec] = phase
                 rec_psi[n_rec] = psi
                 n_rec += 1
-        fac = 10.0 if err == 0.0 else min(10.0, max(0.2, 0.9 * err ** -0.2))
+        fac = 10.0 if err == 0.0 else min(10.0, max(0.2, 0.9 * err ** -0.125))
         h *= fac
         if clipped and h < h_free:
             h = h_free  # the clip, not the error, set the last step
