@@ -1,4 +1,4 @@
-"""The hybrid integrator: adaptive Dormand-Prince 5(4) with event location.
+"""The hybrid integrator: adaptive Dormand-Prince 5(4) or 8(5,3) with event location.
 
 This module knows nothing about legs. A model (see :mod:`frontal.dynamics.models.base`)
 hands it three compiled functions,
@@ -13,8 +13,12 @@ hands it three compiled functions,
     (the mirror: the clock offset ``psi`` advances by 1/2), 0 = other;
     ``status`` > 0 ends the run with that reason (see :mod:`frontal.dynamics.status`).
 
-The step-size control and the dense output are those of Dormand & Prince
-(1980) as used by ``scipy.integrate.RK45``; events are located on the
+:func:`integrate` is Dormand & Prince's 5(4) pair (1980) with the step-size control
+and dense output of ``scipy.integrate.RK45``; :func:`integrate_dop853` their 8th-order
+method with Hairer's 5th- and 3rd-order error estimators and 7th-order dense output
+(DOP853; Hairer, Norsett & Wanner, *Solving Ordinary Differential Equations I*, 2nd
+ed., 1993) as in ``scipy.integrate.DOP853``. Each model module's generated
+integrators use one of them (:data:`METHODS`). Events are located on the
 dense output by the Illinois method (safeguarded by bisection), so the flow map is smooth in the
 initial state (needed for finite-difference Jacobians).
 
@@ -256,9 +260,10 @@ _E8 = np.array([_E83, _E85])
 
 MAX_GUARDS = 4
 
-RECORD_SAMPLES = 8
-"""Dense-output points a recorded DOP853 run stores inside each step (evenly spaced, up to
-the step's event if it has one)."""
+SAMPLES = 8
+"""Interior points x = 1/9 .. 8/9 of each DOP853 step at which the guards are screened for
+a dip below zero, and which a recorded run stores (in an event step, as many points evenly
+spaced before the event)."""
 
 
 @njit(cache=True)
@@ -274,6 +279,14 @@ def _dense(y_old, h, K, P, x, out):
             kj = K[j, i]
             acc += kj * (P[j, 0] * x + P[j, 1] * x2 + P[j, 2] * x3 + P[j, 3] * x4)
         out[i] = y_old[i] + h * acc
+
+
+@njit(cache=True)
+def _hermite(y_old, F, x, out):
+    """The cubic Hermite interpolant y_old + x (F0 + (1 - x) (F1 + x F2)) of a DOP853 step."""
+    n = y_old.shape[0]
+    for i in range(n):
+        out[i] = y_old[i] + x * (F[0, i] + (1.0 - x) * (F[1, i] + x * F[2, i]))
 
 
 @njit(cache=True)
@@ -525,12 +538,14 @@ def integrate_dop853(rhs, guards, reset, y0, phase0, psi0, p, t0, t1, rtol, atol
     -1/8, within [0.2, 10]) are those of ``scipy.integrate.DOP853``. A step costs
     12 right-hand sides (its last one, f(t + h, y_new), is the next step's
     first); the 3 further stages of the 7th-order dense output are computed only
-    in steps in which some guard changed sign. Arguments and returns as
-    :func:`integrate`, except that a record also holds :data:`RECORD_SAMPLES`
-    points of the dense output inside each step (the steps are about five times
-    longer than DOPRI5's, and the event margins are read off the record); a
-    recorded run therefore computes the dense output in every step.
-
+    in steps in which some guard changed sign or dipped below zero and came back.
+    The steps being about five times longer than DOPRI5's, the guards are also
+    screened at :data:`SAMPLES` points inside every step (on the cubic Hermite
+    interpolant, which costs no right-hand side), and a recorded run stores these
+    points too (the event margins are read off the record), so that a record
+    shows no guard below zero that the event detection did not see. Arguments
+    and returns as :func:`integrate`; a recorded run computes the dense output in
+    every step.
     """
     C = _C8
     A = _A8
@@ -551,7 +566,9 @@ def integrate_dop853(rhs, guards, reset, y0, phase0, psi0, p, t0, t1, rtol, atol
     g_old = np.zeros(MAX_GUARDS)
     g_new = np.zeros(MAX_GUARDS)
     g_tmp = np.zeros(MAX_GUARDS)
-    nrec = (RECORD_SAMPLES + 1) * max_steps + 64 if record else 1
+    x_hi = np.zeros(MAX_GUARDS)
+    g_hi = np.zeros(MAX_GUARDS)
+    nrec = (SAMPLES + 1) * max_steps + 64 if record else 1
     rec_t = np.zeros(nrec)
     rec_y = np.zeros((nrec, n))
     rec_phase = np.zeros(nrec, dtype=np.int64)
@@ -642,11 +659,33 @@ def integrate_dop853(rhs, guards, reset, y0, phase0, psi0, p, t0, t1, rtol, atol
         steps += 1
         # --- accepted: look for guard crossings inside the step ---
         guards(phase, t_new, ynew, psi, p, g_new)
+        # the far end x_hi of the bracket of each guard's crossing: the step's end
+        # for a sign change over the step; for a guard >= 0 at both ends, the first
+        # of the SAMPLES interior points of the cubic Hermite interpolant (the
+        # first 3 rows of F: free) where it is below zero (a dip inside the step),
+        # if the dense output confirms it
+        for i in range(n):
+            dy = ynew[i] - y[i]
+            F[0, i] = dy
+            F[1, i] = h * K[0, i] - dy
+            F[2, i] = 2.0 * dy - h * (K[12, i] + K[0, i])
         crossed = False
+        dipped = False
         for k in range(MAX_GUARDS):
+            x_hi[k] = 2.0
             if g_old[k] >= 0.0 and g_new[k] < 0.0:
+                x_hi[k] = 1.0
+                g_hi[k] = g_new[k]
                 crossed = True
-        if crossed or record:
+        for q in range(1, SAMPLES + 1):
+            xq = q / (SAMPLES + 1)
+            _hermite(y, F, xq, yd)
+            guards(phase, t + xq * h, yd, psi, p, g_tmp)
+            for k in range(MAX_GUARDS):
+                if g_old[k] >= 0.0 and x_hi[k] > 1.5 and g_tmp[k] < 0.0:
+                    x_hi[k] = xq
+                    dipped = True
+        if crossed or dipped or record:
             # an event is to be located (or the step sampled): the 3 extra stages
             # of the dense output
             for s in range(13, 16):
@@ -658,25 +697,30 @@ def integrate_dop853(rhs, guards, reset, y0, phase0, psi0, p, t0, t1, rtol, atol
                 rhs(phase, t + C[s] * h, ytmp, psi, p, K[s])
             nfev += 3
             for i in range(n):
-                dy = ynew[i] - y[i]
-                F[0, i] = dy
-                F[1, i] = h * K[0, i] - dy
-                F[2, i] = 2.0 * dy - h * (K[12, i] + K[0, i])
                 for r in range(4):
                     acc = 0.0
                     for j in range(16):
                         acc += P[r, j] * K[j, i]
                     F[3 + r, i] = h * acc
+        if dipped:
+            for k in range(MAX_GUARDS):
+                if x_hi[k] < 1.0:
+                    _dense8(y, F, x_hi[k], yd)
+                    guards(phase, t + x_hi[k] * h, yd, psi, p, g_tmp)
+                    if g_tmp[k] < 0.0:
+                        g_hi[k] = g_tmp[k]
+                    else:
+                        x_hi[k] = 2.0
         first = -1
         x_first = 2.0
         for k in range(MAX_GUARDS):
-            if g_old[k] >= 0.0 and g_new[k] < 0.0:
-                # Illinois false position on x in [0, 1], with a bisection
+            if x_hi[k] <= 1.0:
+                # Illinois false position on x in [0, x_hi], with a bisection
                 # every third iteration so the bracket always shrinks
                 a = 0.0
                 fa = g_old[k]
-                b = 1.0
-                fb = g_new[k]
+                b = x_hi[k]
+                fb = g_hi[k]
                 side = 0
                 for it in range(200):
                     if it % 3 == 2:
@@ -709,10 +753,10 @@ def integrate_dop853(rhs, guards, reset, y0, phase0, psi0, p, t0, t1, rtol, atol
                 if xr < x_first:
                     x_first = xr
                     first = k
-        if record:  # points inside the step (up to its event, if any)
+        if record:  # the screened points (in an event step, as many before the event)
             x_end = x_first if first >= 0 else 1.0
-            for q in range(1, RECORD_SAMPLES + 1):
-                xq = x_end * q / (RECORD_SAMPLES + 1)
+            for q in range(1, SAMPLES + 1):
+                xq = x_end * q / (SAMPLES + 1)
                 if n_rec < nrec:
                     _dense8(y, F, xq, yd)
                     rec_t[n_rec] = t + xq * h
@@ -820,7 +864,7 @@ METHODS = {"rigid": "dop853", "extended": "dop853"}
 """The scheme of each model module's specialised integrators (a key of :data:`INTEGRATORS`)."""
 
 _COEFFICIENTS = {"dopri5": "_A, _B, _C, _E, _P, _dense",
-                 "dop853": "_A8, _B8, _C8, _E8, _P8, _dense8"}
+                 "dop853": "_A8, _B8, _C8, _E8, _P8, _dense8, _hermite"}
 
 
 def _bind(src: str, calls: dict, name: str | None = None) -> str:
@@ -879,7 +923,7 @@ def specialised_source(model_module: str, method: str | None = None) -> str:
         + f"METHOD = {method!r}\n"
         '"""The scheme of these integrators (a key of ``frontal.dynamics.engine.INTEGRATORS``)."""\n'
         # written out, not imported: numba's cache of this file would not see it change
-        + (f"RECORD_SAMPLES = {RECORD_SAMPLES}\n" if method == "dop853" else ""),
+        + (f"SAMPLES = {SAMPLES}\n" if method == "dop853" else ""),
         _bind(inspect.getsource(integ), plain, name="integrate"),
         var_rhs,
         _bind(inspect.getsource(var.var_guards), plain),

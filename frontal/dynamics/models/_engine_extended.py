@@ -4,14 +4,14 @@ import numpy as np
 from numba import njit
 
 from .. import status as st
-from ..engine import MAX_GUARDS, _A8, _B8, _C8, _E8, _P8, _dense8
+from ..engine import MAX_GUARDS, _A8, _B8, _C8, _E8, _P8, _dense8, _hermite
 from ..gait import next_breakpoint
 from ..variational import H_REL, _dim
 from .extended import guards as _guards, jac as _jac, reset as _reset, rhs as _rhs
 
 METHOD = 'dop853'
 """The scheme of these integrators (a key of ``frontal.dynamics.engine.INTEGRATORS``)."""
-RECORD_SAMPLES = 8
+SAMPLES = 8
 
 
 @njit(cache=True)
@@ -23,12 +23,14 @@ def integrate(y0, phase0, psi0, p, t0, t1, rtol, atol,
     -1/8, within [0.2, 10]) are those of ``scipy.integrate.DOP853``. A step costs
     12 right-hand sides (its last one, f(t + h, y_new), is the next step's
     first); the 3 further stages of the 7th-order dense output are computed only
-    in steps in which some guard changed sign. Arguments and returns as
-    :func:`integrate`, except that a record also holds :data:`RECORD_SAMPLES`
-    points of the dense output inside each step (the steps are about five times
-    longer than DOPRI5's, and the event margins are read off the record); a
-    recorded run therefore computes the dense output in every step.
-
+    in steps in which some guard changed sign or dipped below zero and came back.
+    The steps being about five times longer than DOPRI5's, the guards are also
+    screened at :data:`SAMPLES` points inside every step (on the cubic Hermite
+    interpolant, which costs no right-hand side), and a recorded run stores these
+    points too (the event margins are read off the record), so that a record
+    shows no guard below zero that the event detection did not see. Arguments
+    and returns as :func:`integrate`; a recorded run computes the dense output in
+    every step.
     """
     C = _C8
     A = _A8
@@ -49,7 +51,9 @@ def integrate(y0, phase0, psi0, p, t0, t1, rtol, atol,
     g_old = np.zeros(MAX_GUARDS)
     g_new = np.zeros(MAX_GUARDS)
     g_tmp = np.zeros(MAX_GUARDS)
-    nrec = (RECORD_SAMPLES + 1) * max_steps + 64 if record else 1
+    x_hi = np.zeros(MAX_GUARDS)
+    g_hi = np.zeros(MAX_GUARDS)
+    nrec = (SAMPLES + 1) * max_steps + 64 if record else 1
     rec_t = np.zeros(nrec)
     rec_y = np.zeros((nrec, n))
     rec_phase = np.zeros(nrec, dtype=np.int64)
@@ -140,11 +144,33 @@ def integrate(y0, phase0, psi0, p, t0, t1, rtol, atol,
         steps += 1
         # --- accepted: look for guard crossings inside the step ---
         _guards(phase, t_new, ynew, psi, p, g_new)
+        # the far end x_hi of the bracket of each guard's crossing: the step's end
+        # for a sign change over the step; for a guard >= 0 at both ends, the first
+        # of the SAMPLES interior points of the cubic Hermite interpolant (the
+        # first 3 rows of F: free) where it is below zero (a dip inside the step),
+        # if the dense output confirms it
+        for i in range(n):
+            dy = ynew[i] - y[i]
+            F[0, i] = dy
+            F[1, i] = h * K[0, i] - dy
+            F[2, i] = 2.0 * dy - h * (K[12, i] + K[0, i])
         crossed = False
+        dipped = False
         for k in range(MAX_GUARDS):
+            x_hi[k] = 2.0
             if g_old[k] >= 0.0 and g_new[k] < 0.0:
+                x_hi[k] = 1.0
+                g_hi[k] = g_new[k]
                 crossed = True
-        if crossed or record:
+        for q in range(1, SAMPLES + 1):
+            xq = q / (SAMPLES + 1)
+            _hermite(y, F, xq, yd)
+            _guards(phase, t + xq * h, yd, psi, p, g_tmp)
+            for k in range(MAX_GUARDS):
+                if g_old[k] >= 0.0 and x_hi[k] > 1.5 and g_tmp[k] < 0.0:
+                    x_hi[k] = xq
+                    dipped = True
+        if crossed or dipped or record:
             # an event is to be located (or the step sampled): the 3 extra stages
             # of the dense output
             for s in range(13, 16):
@@ -156,25 +182,30 @@ def integrate(y0, phase0, psi0, p, t0, t1, rtol, atol,
                 _rhs(phase, t + C[s] * h, ytmp, psi, p, K[s])
             nfev += 3
             for i in range(n):
-                dy = ynew[i] - y[i]
-                F[0, i] = dy
-                F[1, i] = h * K[0, i] - dy
-                F[2, i] = 2.0 * dy - h * (K[12, i] + K[0, i])
                 for r in range(4):
                     acc = 0.0
                     for j in range(16):
                         acc += P[r, j] * K[j, i]
                     F[3 + r, i] = h * acc
+        if dipped:
+            for k in range(MAX_GUARDS):
+                if x_hi[k] < 1.0:
+                    _dense8(y, F, x_hi[k], yd)
+                    _guards(phase, t + x_hi[k] * h, yd, psi, p, g_tmp)
+                    if g_tmp[k] < 0.0:
+                        g_hi[k] = g_tmp[k]
+                    else:
+                        x_hi[k] = 2.0
         first = -1
         x_first = 2.0
         for k in range(MAX_GUARDS):
-            if g_old[k] >= 0.0 and g_new[k] < 0.0:
-                # Illinois false position on x in [0, 1], with a bisection
+            if x_hi[k] <= 1.0:
+                # Illinois false position on x in [0, x_hi], with a bisection
                 # every third iteration so the bracket always shrinks
                 a = 0.0
                 fa = g_old[k]
-                b = 1.0
-                fb = g_new[k]
+                b = x_hi[k]
+                fb = g_hi[k]
                 side = 0
                 for it in range(200):
                     if it % 3 == 2:
@@ -207,10 +238,10 @@ def integrate(y0, phase0, psi0, p, t0, t1, rtol, atol,
                 if xr < x_first:
                     x_first = xr
                     first = k
-        if record:  # points inside the step (up to its event, if any)
+        if record:  # the screened points (in an event step, as many before the event)
             x_end = x_first if first >= 0 else 1.0
-            for q in range(1, RECORD_SAMPLES + 1):
-                xq = x_end * q / (RECORD_SAMPLES + 1)
+            for q in range(1, SAMPLES + 1):
+                xq = x_end * q / (SAMPLES + 1)
                 if n_rec < nrec:
                     _dense8(y, F, xq, yd)
                     rec_t[n_rec] = t + xq * h
@@ -392,12 +423,14 @@ def integrate_variational(y0, phase0, psi0, p, t0, t1, rtol, atol,
     -1/8, within [0.2, 10]) are those of ``scipy.integrate.DOP853``. A step costs
     12 right-hand sides (its last one, f(t + h, y_new), is the next step's
     first); the 3 further stages of the 7th-order dense output are computed only
-    in steps in which some guard changed sign. Arguments and returns as
-    :func:`integrate`, except that a record also holds :data:`RECORD_SAMPLES`
-    points of the dense output inside each step (the steps are about five times
-    longer than DOPRI5's, and the event margins are read off the record); a
-    recorded run therefore computes the dense output in every step.
-
+    in steps in which some guard changed sign or dipped below zero and came back.
+    The steps being about five times longer than DOPRI5's, the guards are also
+    screened at :data:`SAMPLES` points inside every step (on the cubic Hermite
+    interpolant, which costs no right-hand side), and a recorded run stores these
+    points too (the event margins are read off the record), so that a record
+    shows no guard below zero that the event detection did not see. Arguments
+    and returns as :func:`integrate`; a recorded run computes the dense output in
+    every step.
     """
     C = _C8
     A = _A8
@@ -418,7 +451,9 @@ def integrate_variational(y0, phase0, psi0, p, t0, t1, rtol, atol,
     g_old = np.zeros(MAX_GUARDS)
     g_new = np.zeros(MAX_GUARDS)
     g_tmp = np.zeros(MAX_GUARDS)
-    nrec = (RECORD_SAMPLES + 1) * max_steps + 64 if record else 1
+    x_hi = np.zeros(MAX_GUARDS)
+    g_hi = np.zeros(MAX_GUARDS)
+    nrec = (SAMPLES + 1) * max_steps + 64 if record else 1
     rec_t = np.zeros(nrec)
     rec_y = np.zeros((nrec, n))
     rec_phase = np.zeros(nrec, dtype=np.int64)
@@ -509,11 +544,33 @@ def integrate_variational(y0, phase0, psi0, p, t0, t1, rtol, atol,
         steps += 1
         # --- accepted: look for guard crossings inside the step ---
         var_guards(phase, t_new, ynew, psi, p, g_new)
+        # the far end x_hi of the bracket of each guard's crossing: the step's end
+        # for a sign change over the step; for a guard >= 0 at both ends, the first
+        # of the SAMPLES interior points of the cubic Hermite interpolant (the
+        # first 3 rows of F: free) where it is below zero (a dip inside the step),
+        # if the dense output confirms it
+        for i in range(n):
+            dy = ynew[i] - y[i]
+            F[0, i] = dy
+            F[1, i] = h * K[0, i] - dy
+            F[2, i] = 2.0 * dy - h * (K[12, i] + K[0, i])
         crossed = False
+        dipped = False
         for k in range(MAX_GUARDS):
+            x_hi[k] = 2.0
             if g_old[k] >= 0.0 and g_new[k] < 0.0:
+                x_hi[k] = 1.0
+                g_hi[k] = g_new[k]
                 crossed = True
-        if crossed or record:
+        for q in range(1, SAMPLES + 1):
+            xq = q / (SAMPLES + 1)
+            _hermite(y, F, xq, yd)
+            var_guards(phase, t + xq * h, yd, psi, p, g_tmp)
+            for k in range(MAX_GUARDS):
+                if g_old[k] >= 0.0 and x_hi[k] > 1.5 and g_tmp[k] < 0.0:
+                    x_hi[k] = xq
+                    dipped = True
+        if crossed or dipped or record:
             # an event is to be located (or the step sampled): the 3 extra stages
             # of the dense output
             for s in range(13, 16):
@@ -525,25 +582,30 @@ def integrate_variational(y0, phase0, psi0, p, t0, t1, rtol, atol,
                 var_rhs(phase, t + C[s] * h, ytmp, psi, p, K[s])
             nfev += 3
             for i in range(n):
-                dy = ynew[i] - y[i]
-                F[0, i] = dy
-                F[1, i] = h * K[0, i] - dy
-                F[2, i] = 2.0 * dy - h * (K[12, i] + K[0, i])
                 for r in range(4):
                     acc = 0.0
                     for j in range(16):
                         acc += P[r, j] * K[j, i]
                     F[3 + r, i] = h * acc
+        if dipped:
+            for k in range(MAX_GUARDS):
+                if x_hi[k] < 1.0:
+                    _dense8(y, F, x_hi[k], yd)
+                    var_guards(phase, t + x_hi[k] * h, yd, psi, p, g_tmp)
+                    if g_tmp[k] < 0.0:
+                        g_hi[k] = g_tmp[k]
+                    else:
+                        x_hi[k] = 2.0
         first = -1
         x_first = 2.0
         for k in range(MAX_GUARDS):
-            if g_old[k] >= 0.0 and g_new[k] < 0.0:
-                # Illinois false position on x in [0, 1], with a bisection
+            if x_hi[k] <= 1.0:
+                # Illinois false position on x in [0, x_hi], with a bisection
                 # every third iteration so the bracket always shrinks
                 a = 0.0
                 fa = g_old[k]
-                b = 1.0
-                fb = g_new[k]
+                b = x_hi[k]
+                fb = g_hi[k]
                 side = 0
                 for it in range(200):
                     if it % 3 == 2:
@@ -576,10 +638,10 @@ def integrate_variational(y0, phase0, psi0, p, t0, t1, rtol, atol,
                 if xr < x_first:
                     x_first = xr
                     first = k
-        if record:  # points inside the step (up to its event, if any)
+        if record:  # the screened points (in an event step, as many before the event)
             x_end = x_first if first >= 0 else 1.0
-            for q in range(1, RECORD_SAMPLES + 1):
-                xq = x_end * q / (RECORD_SAMPLES + 1)
+            for q in range(1, SAMPLES + 1):
+                xq = x_end * q / (SAMPLES + 1)
                 if n_rec < nrec:
                     _dense8(y, F, xq, yd)
                     rec_t[n_rec] = t + xq * h
