@@ -133,7 +133,7 @@ def section_orbit(model, quick, label):
     gap = float(np.max(np.abs(rs.state - re.state)))
     gap_p = float(np.max(np.abs(rp.state - re.state))) if rp.exists else math.nan
     table([
-        ["engine (numba DOPRI5 + Newton)", fmt_t(t_e), re.nmaps, fmt_t(t_map_e), "1",
+        ["engine (numba DOP853 + Newton)", fmt_t(t_e), re.nmaps, fmt_t(t_map_e), "1",
          f"{re.max_multiplier:.6f}", "-"],
         ["scipy reference (DOP853 + Newton)", fmt_t(t_s), rs.nmaps, fmt_t(t_map_d),
          f"{t_s / t_e:.0f}x", f"{rs.max_multiplier:.6f}", f"{gap:.1e}"],
