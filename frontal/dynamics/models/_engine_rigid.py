@@ -29,8 +29,8 @@ def integrate(y0, phase0, psi0, p, t0, t1, rtol, atol,
     interpolant, which costs no right-hand side), and a recorded run stores these
     points too (the event margins are read off the record), so that a record
     shows no guard below zero that the event detection did not see. Arguments
-    and returns as :func:`integrate`; a recorded run computes the dense output in
-    every step.
+    and returns as :func:`integrate`, except that the record's arrays hold
+    garbage past ``n_rec``; a recorded run computes the dense output in every step.
     """
     C = _C8
     A = _A8
@@ -53,11 +53,13 @@ def integrate(y0, phase0, psi0, p, t0, t1, rtol, atol,
     g_tmp = np.zeros(MAX_GUARDS)
     x_hi = np.zeros(MAX_GUARDS)
     g_hi = np.zeros(MAX_GUARDS)
+    # the record's buffers are not cleared (only the first n_rec rows are meaningful):
+    # sized for SAMPLES + 1 points a step, clearing them would cost more than the run
     nrec = (SAMPLES + 1) * max_steps + 64 if record else 1
-    rec_t = np.zeros(nrec)
-    rec_y = np.zeros((nrec, n))
-    rec_phase = np.zeros(nrec, dtype=np.int64)
-    rec_psi = np.zeros(nrec)
+    rec_t = np.empty(nrec)
+    rec_y = np.empty((nrec, n))
+    rec_phase = np.empty(nrec, dtype=np.int64)
+    rec_psi = np.empty(nrec)
     ev_t = np.zeros(512)
     ev_kind = np.zeros(512, dtype=np.int64)
     n_ev = 0
@@ -429,8 +431,8 @@ def integrate_variational(y0, phase0, psi0, p, t0, t1, rtol, atol,
     interpolant, which costs no right-hand side), and a recorded run stores these
     points too (the event margins are read off the record), so that a record
     shows no guard below zero that the event detection did not see. Arguments
-    and returns as :func:`integrate`; a recorded run computes the dense output in
-    every step.
+    and returns as :func:`integrate`, except that the record's arrays hold
+    garbage past ``n_rec``; a recorded run computes the dense output in every step.
     """
     C = _C8
     A = _A8
@@ -453,11 +455,13 @@ def integrate_variational(y0, phase0, psi0, p, t0, t1, rtol, atol,
     g_tmp = np.zeros(MAX_GUARDS)
     x_hi = np.zeros(MAX_GUARDS)
     g_hi = np.zeros(MAX_GUARDS)
+    # the record's buffers are not cleared (only the first n_rec rows are meaningful):
+    # sized for SAMPLES + 1 points a step, clearing them would cost more than the run
     nrec = (SAMPLES + 1) * max_steps + 64 if record else 1
-    rec_t = np.zeros(nrec)
-    rec_y = np.zeros((nrec, n))
-    rec_phase = np.zeros(nrec, dtype=np.int64)
-    rec_psi = np.zeros(nrec)
+    rec_t = np.empty(nrec)
+    rec_y = np.empty((nrec, n))
+    rec_phase = np.empty(nrec, dtype=np.int64)
+    rec_psi = np.empty(nrec)
     ev_t = np.zeros(512)
     ev_kind = np.zeros(512, dtype=np.int64)
     n_ev = 0
