@@ -105,7 +105,10 @@ def test_reference_min_stride_frequency_matches_engine():
     e = min_stride_frequency(BENCHMARK, "fixed_hip", **kw)
     r = reference_min_stride_frequency(BENCHMARK, "fixed_hip", **kw)
     assert e.found and r.found
-    assert r.omega == pytest.approx(e.omega, abs=1e-6)
+    # the edge probes sit where the interpolated max|mu| crosses 1; the SciPy route's
+    # multipliers come from central differences (about 1e-6 off), which moves the
+    # probes by about 1e-6 / (d max|mu| / d omega): far below the resolution (0.5)
+    assert r.omega == pytest.approx(e.omega, abs=1e-4)
     assert r.crossing == e.crossing
     assert r.orbit.max_multiplier == pytest.approx(e.orbit.max_multiplier, abs=1e-4)
 
