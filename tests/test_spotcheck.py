@@ -258,6 +258,21 @@ def _liftoff_tangency(key):
     return 2
 
 
+def _edge_tolerance(key):
+    """Two rows (the first and the middle) searched again at their tolerance (chapter 14)."""
+    from frontal.book.studies_edges import TOLERANCE_CASES, _tolerance_point
+
+    df, _ = _table(key)
+    active = {c: a for c, _, a in TOLERANCE_CASES}
+    models = {c: m for c, m, _ in TOLERANCE_CASES}
+    rows = _picks(df)
+    for _, row in rows.iterrows():
+        ours = _tolerance_point((row.case, models[row.case], active[row.case], float(row.rtol)))
+        _same_edge(ours["omega_min"], float(row.omega_min), 0.01)
+        assert ours["edge_kind"] == row.edge_kind, (row.case, row.rtol, ours["edge_kind"])
+    return len(rows)
+
+
 CHECKS = {
     **{k: _sweep_rows for k in ("mass_sweep", "inertia_sweep", "stiffness_sweep",
                                 "leg_length_sweep", "hip_width_sweep", "random_models_seed1",
@@ -272,7 +287,7 @@ CHECKS = {
     "linear_branches": _linear_rows, "linear_convergence": _linear_rows,
     "linear_cohort_seed1": _linear_edges, "linear_scaling": _linear_edges,
     "why_gains": _why_gains, "edge_margins": _edge_margins, "why_inverse": _why_inverse,
-    "liftoff_tangency": _liftoff_tangency,
+    "liftoff_tangency": _liftoff_tangency, "edge_tolerance": _edge_tolerance,
 }
 
 COMMITTED = sorted(p.stem for p in Path(DATA_DIR).glob("*.json") if not p.stem.endswith(".quick"))

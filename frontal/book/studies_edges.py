@@ -6,6 +6,8 @@
 * :func:`liftoff_tangency_study`: the extended benchmark's cycle followed
   from both sides into the gap near 16.2 rad/s where it is lost (the
   trailing leg's liftoff grazes), cached.
+* :func:`tolerance_study`: omega_s,min of the benchmark searches as the
+  integrator tolerance tightens, cached.
 * :func:`edge_kinds`: the count of lower-edge kinds in every cached study.
 * :func:`rule_comparison`: the ledger's verdicts for claims C14-C19 with
   omega_s,min from the lowest stable band (the baseline) and from the first
@@ -281,3 +283,49 @@ def liftoff_tangency_study(recompute=False, quick=False):
         return df
 
     return _cached("liftoff_tangency", p, compute, recompute, quick)
+
+
+TOLERANCES = (1e-9, 1e-10, 1e-11, 1e-12)
+"""Integrator rtol values of :func:`tolerance_study` (atol = rtol / 100); 1e-10 is the default."""
+
+TOLERANCE_CASES = (("fixed hip, passive", "fixed_hip", False),
+                   ("fixed ankle, passive", "fixed_ankle", False),
+                   ("extended, passive", "extended", False),
+                   ("extended, stance PD", "extended", True))
+"""(case, model, stance PD at the paper's gains) searched at every tolerance."""
+
+
+def _tolerance_point(item) -> dict:
+    from .studies_compare import gain_control
+
+    case, model, active, rtol = item
+    control = gain_control(model, 1.0) if active else None
+    r = min_stride_frequency(BENCHMARK, model, control=control, rtol=rtol, atol=rtol * 1e-2)
+    return {"case": case, "model": model, "stance_pd": active, "rtol": rtol,
+            "omega_min": r.omega, "edge_kind": r.edge.kind if r.edge else "",
+            "edge_event": (r.edge.event or "") if r.edge else "", "bands": r.bands_text(),
+            "n_bands": r.n_bands, "nmaps": r.nmaps}
+
+
+def tolerance_study(recompute=False, quick=False, executor=None):
+    """omega_s,min of the benchmark searches at integrator tolerances 1e-9 ... 1e-12.
+
+    The modelling conventions expect results to converge as the tolerance
+    tightens; one row per (case, rtol) of :data:`TOLERANCE_CASES` x
+    :data:`TOLERANCES` with omega_s,min, its lower edge and the bands.
+    """
+    from .studies import _cached
+    from ..analysis.sweeps import map_points
+
+    tols = TOLERANCES[:3] if quick else TOLERANCES
+    cases = TOLERANCE_CASES[2:] if quick else TOLERANCE_CASES
+    items = [(c, m, a, t) for c, m, a in cases for t in tols]
+
+    def compute():
+        out = map_points(_tolerance_point, items, executor=executor, progress=False,
+                         key=lambda it: (it[0], it[3]))
+        return out.drop(columns=[c for c in ("ok", "time_s", "error") if c in out])
+
+    p = {"params": BENCHMARK, "cases": [list(c) for c in cases], "rtol": list(tols),
+         "atol": "rtol / 100"}
+    return _cached("edge_tolerance", p, compute, recompute, quick)
