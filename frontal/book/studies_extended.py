@@ -161,8 +161,6 @@ def extended_sensitivity(params=BENCHMARK, offsets=(0.2, 0.3, 0.4),
     The modelling conventions fix l_m = 0.3 m and call for its effect to be shown; the paper gives
     K_P only as a range (300-500 N m/rad). One row per case with the
     first-band and lowest-band omega_min (rad/s) and the bands.
-    Benchmark (computed): l_m 0.2 / 0.3 / 0.4 m -> lowest edge 13.65 / 14.35 /
-    16.18 rad/s; K_P 300 / 400 / 500 -> 14.14 / 14.35 / 14.75 rad/s.
     """
     rows = []
     cases = ([("leg_mass_offset", v) for v in offsets]
