@@ -416,7 +416,6 @@ def liftoff_tangency_figure(df, fig=None):
         for ax in axes:
             ax.axvline(lost, color=c, lw=0.6, ls="--")
     axes[0].axhline(1.0, color="k", lw=0.8)
-    axes[0].set_yscale("log")
     axes[0].set_ylabel(r"largest $|\mu|$")
     axes[1].axhline(0.0, color="k", lw=0.8)
     axes[1].set_ylabel("trailing-leg force at its dip (N)", fontsize=8)
@@ -427,7 +426,11 @@ def liftoff_tangency_figure(df, fig=None):
         ax.set_xlabel(r"stride frequency $\omega_s$ (rad/s)")
         ax.grid(alpha=0.3)
         ax.set_title(f"({'abc'[k]})", fontsize=9, loc="left")
-    axes[0].legend(fontsize=6)
+    axes[0].legend(fontsize=6, loc="upper right")
+    from matplotlib.ticker import MaxNLocator
+
+    for ax in axes:
+        ax.xaxis.set_major_locator(MaxNLocator(4))
     om = df.omega
     axes[0].set_xlim(max(om.min(), lo - 0.08), min(om.max(), hi + 0.06))
     fig.tight_layout()
