@@ -655,15 +655,7 @@ class _Branch:
                     break
                 for om, side in targets:
                     r = self._call(om, "bisection", guess=side.state, _jacobian=side.jacobian)
-                    if not r.exists:
-                        self.rows.append(_row(r, "bisection", False))
-                        fails.append(om)
-                        continue
-                    self.accept(r, "bisection")
-                    if r.stable == a.stable:
-                        a = r
-                    else:
-                        b = r
+                    a, b = self._narrow(r, a, b, fails)
                 continue
             k += 1
             lo, hi = b.omega, a.omega
@@ -679,15 +671,9 @@ class _Branch:
                 if not (b.omega < om < a.omega):
                     continue
                 r = self._solve_between(om, a, b)
+                a, b = self._narrow(r, a, b, fails)
                 if not r.exists:
-                    self.rows.append(_row(r, "bisection", False))
-                    fails.append(om)
                     break
-                self.accept(r, "bisection")
-                if r.stable == a.stable:
-                    a = r
-                else:
-                    b = r
         sta, uns = (a, b) if a.stable else (b, a)
         inside = [f for f in fails if b.omega < f < a.omega]
         if inside:
@@ -700,6 +686,16 @@ class _Branch:
                     evidence={"mu_stable": _dominant(sta), "mu_unstable": _dominant(uns),
                               "mu_above": _dominant(a), "mu_below": _dominant(b)},
                     precision=a.omega - b.omega), sta
+
+    def _narrow(self, r, a, b, fails):
+        """The bracket ``(a, b)`` after probe ``r``: ``r`` replaces the side whose
+        stability it shares; a failed probe is recorded in ``fails`` instead."""
+        if not r.exists:
+            self.rows.append(_row(r, "bisection", False))
+            fails.append(r.omega)
+            return a, b
+        self.accept(r, "bisection")
+        return (r, b) if r.stable == a.stable else (a, r)
 
     def _lost_edge(self, a, b, sta, uns, fails):
         """Edge where the stable side's cycle is lost: no orbit was found at ``fails``.
