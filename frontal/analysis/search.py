@@ -243,7 +243,17 @@ class _Branch:
     # ------------------------------------------------------------ solves
     def _call(self, omega, route, **kw):
         self.nsolves += 1
-        r = self.orbit(self.params, self.model, omega, **{**self.kw, **kw})
+        kw = {**self.kw, **kw}
+        if self.engine:
+            # the engine's shooting directly: the search validated its inputs once,
+            # and every guess is a state of this model's section
+            from .orbits import MapContext, shoot
+
+            tol = {k: kw.pop(k) for k in ("rtol", "atol") if k in kw}
+            ctx = MapContext.build(self.params, self.model, omega, kw.get("control"), **tol)
+            r = shoot(ctx, self.params, **kw)
+        else:
+            r = self.orbit(self.params, self.model, omega, **kw)
         self.nmaps += r.nmaps
         return r
 
