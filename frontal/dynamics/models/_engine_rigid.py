@@ -4,7 +4,7 @@ import numpy as np
 from numba import njit
 
 from .. import status as st
-from ..engine import MAX_GUARDS, _A8, _B8, _C8, _E8, _P8, _dense8, _hermite
+from ..engine import MAX_GUARDS, _A8, _B8, _C8, _E8, _P8, _dense, _dense8, _hermite
 from ..gait import next_breakpoint
 from ..variational import H_REL, _dim
 from .rigid import guards as _guards, jac as _jac, reset as _reset, rhs as _rhs
@@ -12,6 +12,194 @@ from .rigid import guards as _guards, jac as _jac, reset as _reset, rhs as _rhs
 METHOD = 'dop853'
 """The scheme of these integrators (a key of ``frontal.dynamics.engine.INTEGRATORS``)."""
 SAMPLES = 8
+
+
+@njit(cache=True, inline="always")
+def _dense_any(y_old, h, K, P, F, x, out):
+    """The dense output of either scheme: DOPRI5's from its stages ``K`` (``F`` empty),
+    DOP853's from its coefficients ``F``."""
+    if F.shape[0] == 0:
+        _dense(y_old, h, K, P, x, out)
+    else:
+        _dense8(y_old, F, x, out)
+
+
+@njit(cache=True, inline="always")
+def _arm(g):
+    """A guard starting at its boundary (below zero) is armed: it counts as zero."""
+    for i in range(MAX_GUARDS):
+        if g[i] < 0.0:
+            g[i] = 0.0
+
+
+@njit(cache=True, inline="always")
+def _push(record, rec_t, rec_y, rec_phase, rec_psi, n_rec, t, y, phase, psi):
+    """Append a point to the record (while it has room); returns the new ``n_rec``."""
+    if record and n_rec < rec_t.shape[0]:
+        rec_t[n_rec] = t
+        rec_y[n_rec] = y
+        rec_phase[n_rec] = phase
+        rec_psi[n_rec] = psi
+        n_rec += 1
+    return n_rec
+
+
+@njit(cache=True, inline="always")
+def _clip(t, t1, h, steps, max_steps, t_bp, t_last_bp):
+    """The next step's size, ending on ``t1`` or exactly on the next breakpoint of the clocks.
+
+    Returns ``(status, h, h_free, t_new, clipped)``: ``status`` > 0 ends the run
+    (too many steps, or a step too small); ``h_free`` is the size before the clip.
+    """
+    if steps >= max_steps:
+        return st.MAX_STEPS, h, h, t, False
+    if h > t1 - t:
+        h = t1 - t
+    if h < 1e-14 * max(1.0, abs(t)):
+        return st.STEP_TOO_SMALL, h, h, t, False
+    # a step ends exactly on the next breakpoint of the clocks
+    h_free = h
+    t_new = t + h
+    clipped = t_bp < t_last_bp and t_new >= t_bp
+    if clipped:
+        h = t_bp - t
+        t_new = t_bp
+    return 0, h, h_free, t_new, clipped
+
+
+@njit(cache=True, inline="always")
+def _crossings(g_old, g_new, x_hi, g_hi):
+    """Mark the guards that change sign over the step (``x_hi`` = 1, else 2); any?"""
+    crossed = False
+    for k in range(MAX_GUARDS):
+        x_hi[k] = 2.0
+        if g_old[k] >= 0.0 and g_new[k] < 0.0:
+            x_hi[k] = 1.0
+            g_hi[k] = g_new[k]
+            crossed = True
+    return crossed
+
+
+@njit(cache=True, inline="always")
+def _grow(h, err, expo, clipped, h_free):
+    """The step size after an accepted step of error ``err`` (factor 0.9 err^expo in [0.2, 10])."""
+    fac = 10.0 if err == 0.0 else min(10.0, max(0.2, 0.9 * err ** expo))
+    h *= fac
+    if clipped and h < h_free:
+        h = h_free  # the clip, not the error, set the last step
+    return h
+
+
+@njit(cache=True, inline="always")
+def _start(phase, t, y, psi, p, K, g_old, t0, t1):
+    """First stage, armed guards, first breakpoint and initial step of a run.
+
+    Returns ``(h, t_bp, t_last_bp)``; fills ``K[0]`` with f(t, y) (one evaluation).
+    """
+    _rhs(phase, t, y, psi, p, K[0])
+    # initial step size (Hairer's rule, simplified)
+    span = t1 - t0
+    h = min(span, 1e-3)
+    _guards(phase, t, y, psi, p, g_old)
+    _arm(g_old)
+    t_bp = next_breakpoint(t, psi, p)
+    t_last_bp = t1 - 1e-12 * max(1.0, abs(t1))  # a breakpoint past this is t1 itself
+    return h, t_bp, t_last_bp
+
+
+@njit(cache=True, inline="always")
+def _locate(phase, t, h, y, psi, p, K, P, F, g_old, x_hi, g_hi, yd, g_tmp):
+    """The first guard crossing inside the step, on the dense output.
+
+    Each guard ``k`` with ``x_hi[k] <= 1`` is below zero at ``x_hi[k]`` (value
+    ``g_hi[k]``) of the step; its crossing is located on [0, x_hi]. Returns
+    ``(first, x_first)``: the guard crossing first (-1 if none) and where, as a
+    fraction of the step (the first point past the boundary).
+    """
+    first = -1
+    x_first = 2.0
+    for k in range(MAX_GUARDS):
+        if x_hi[k] <= 1.0:
+            # Illinois false position on x in [0, x_hi], with a bisection
+            # every third iteration so the bracket always shrinks
+            a = 0.0
+            fa = g_old[k]
+            b = x_hi[k]
+            fb = g_hi[k]
+            side = 0
+            for it in range(200):
+                if it % 3 == 2:
+                    xr = 0.5 * (a + b)
+                    bis = True
+                else:
+                    xr = (a * fb - b * fa) / (fb - fa)
+                    bis = False
+                _dense_any(y, h, K, P, F, xr, yd)
+                _guards(phase, t + xr * h, yd, psi, p, g_tmp)
+                fr = g_tmp[k]
+                if fr < 0.0:
+                    b = xr
+                    fb = fr
+                    if side == -1 and not bis:
+                        fa *= 0.5
+                    side = -1
+                else:
+                    a = xr
+                    fa = fr
+                    if side == 1 and not bis:
+                        fb *= 0.5
+                    side = 1
+                if fr == 0.0:
+                    b = xr  # landed on the boundary itself
+                    break
+                if (b - a) * h < 1e-16 * max(1.0, abs(t)):
+                    break
+            xr = b  # the first point past the boundary
+            if xr < x_first:
+                x_first = xr
+                first = k
+    return first, x_first
+
+
+@njit(cache=True, inline="always")
+def _event(first, x_first, phase, t, h, y, psi, p, K, P, F, yd, g_old,
+           max_touchdowns, n_td, n_sw, nfev, record, rec_t, rec_y, rec_phase, rec_psi, n_rec,
+           ev_t, ev_kind, n_ev):
+    """Move to guard ``first``'s crossing at ``x_first`` of the step and apply its reset.
+
+    Records both sides of the event and logs it; restarts the step (``K[0]``,
+    armed ``g_old``) in the new phase. Returns ``(t, phase, psi, status, n_td,
+    n_sw, nfev, n_rec, n_ev, t_bp)``; ``status`` > 0 ends the run.
+    """
+    t_ev = t + x_first * h
+    _dense_any(y, h, K, P, F, x_first, yd)
+    y[:] = yd
+    t = t_ev
+    n_rec = _push(record, rec_t, rec_y, rec_phase, rec_psi, n_rec, t, y, phase, psi)
+    new_phase, kind, status = _reset(phase, first, t, y, psi, p)
+    if n_ev < 512:
+        ev_t[n_ev] = t
+        ev_kind[n_ev] = kind if status == 0 else -status
+        n_ev += 1
+    if status != 0:
+        return t, phase, psi, status, n_td, n_sw, nfev, n_rec, n_ev, t
+    phase = new_phase
+    if kind == 1:
+        n_td += 1
+        if n_td > max_touchdowns:
+            status = st.EARLY_TOUCHDOWN
+    elif kind == 2:
+        n_sw += 1
+        psi += 0.5
+        if psi >= 1.0:
+            psi -= 1.0
+    n_rec = _push(record, rec_t, rec_y, rec_phase, rec_psi, n_rec, t, y, phase, psi)
+    _rhs(phase, t, y, psi, p, K[0])
+    nfev += 1
+    _guards(phase, t, y, psi, p, g_old)
+    _arm(g_old)
+    t_bp = next_breakpoint(t, psi, p)
+    return t, phase, psi, status, n_td, n_sw, nfev, n_rec, n_ev, t_bp
 
 
 @njit(cache=True)
@@ -63,45 +251,17 @@ def integrate(y0, phase0, psi0, p, t0, t1, rtol, atol,
     ev_t = np.zeros(512)
     ev_kind = np.zeros(512, dtype=np.int64)
     n_ev = 0
-    n_rec = 0
-    if record:
-        rec_t[0] = t
-        rec_y[0] = y
-        rec_phase[0] = phase
-        rec_psi[0] = psi
-        n_rec = 1
-    nfev = 0
+    n_rec = _push(record, rec_t, rec_y, rec_phase, rec_psi, 0, t, y, phase, psi)
     n_td = 0
     n_sw = 0
     status = 0
-    # initial step size (Hairer's rule, simplified)
-    _rhs(phase, t, y, psi, p, K[0])
-    nfev += 1
-    span = t1 - t0
-    h = min(span, 1e-3)
-    _guards(phase, t, y, psi, p, g_old)
-    for i in range(MAX_GUARDS):
-        if g_old[i] < 0.0:
-            g_old[i] = 0.0  # a guard starting at its boundary is armed
-    t_bp = next_breakpoint(t, psi, p)
-    t_last_bp = t1 - 1e-12 * max(1.0, abs(t1))  # a breakpoint past this is t1 itself
+    h, t_bp, t_last_bp = _start(phase, t, y, psi, p, K, g_old, t0, t1)
+    nfev = 1
     steps = 0
     while t < t1 and status == 0:
-        if steps >= max_steps:
-            status = st.MAX_STEPS
+        status, h, h_free, t_new, clipped = _clip(t, t1, h, steps, max_steps, t_bp, t_last_bp)
+        if status != 0:
             break
-        if h > t1 - t:
-            h = t1 - t
-        if h < 1e-14 * max(1.0, abs(t)):
-            status = st.STEP_TOO_SMALL
-            break
-        # a step ends exactly on the next breakpoint of the clocks
-        h_free = h
-        t_new = t + h
-        clipped = t_bp < t_last_bp and t_new >= t_bp
-        if clipped:
-            h = t_bp - t
-            t_new = t_bp
         # --- one DOP853 step (K[0] holds f(t, y), the last step's f(t + h, y_new)) ---
         for s in range(1, 12):
             for i in range(n):
@@ -156,14 +316,8 @@ def integrate(y0, phase0, psi0, p, t0, t1, rtol, atol,
             F[0, i] = dy
             F[1, i] = h * K[0, i] - dy
             F[2, i] = 2.0 * dy - h * (K[12, i] + K[0, i])
-        crossed = False
+        crossed = _crossings(g_old, g_new, x_hi, g_hi)
         dipped = False
-        for k in range(MAX_GUARDS):
-            x_hi[k] = 2.0
-            if g_old[k] >= 0.0 and g_new[k] < 0.0:
-                x_hi[k] = 1.0
-                g_hi[k] = g_new[k]
-                crossed = True
         for q in range(1, SAMPLES + 1):
             xq = q / (SAMPLES + 1)
             _hermite(y, F, xq, yd)
@@ -200,98 +354,24 @@ def integrate(y0, phase0, psi0, p, t0, t1, rtol, atol,
                         x_hi[k] = 2.0
         first = -1
         x_first = 2.0
-        for k in range(MAX_GUARDS):
-            if x_hi[k] <= 1.0:
-                # Illinois false position on x in [0, x_hi], with a bisection
-                # every third iteration so the bracket always shrinks
-                a = 0.0
-                fa = g_old[k]
-                b = x_hi[k]
-                fb = g_hi[k]
-                side = 0
-                for it in range(200):
-                    if it % 3 == 2:
-                        xr = 0.5 * (a + b)
-                        bis = True
-                    else:
-                        xr = (a * fb - b * fa) / (fb - fa)
-                        bis = False
-                    _dense8(y, F, xr, yd)
-                    _guards(phase, t + xr * h, yd, psi, p, g_tmp)
-                    fr = g_tmp[k]
-                    if fr < 0.0:
-                        b = xr
-                        fb = fr
-                        if side == -1 and not bis:
-                            fa *= 0.5
-                        side = -1
-                    else:
-                        a = xr
-                        fa = fr
-                        if side == 1 and not bis:
-                            fb *= 0.5
-                        side = 1
-                    if fr == 0.0:
-                        b = xr  # landed on the boundary itself
-                        break
-                    if (b - a) * h < 1e-16 * max(1.0, abs(t)):
-                        break
-                xr = b  # the first point past the boundary
-                if xr < x_first:
-                    x_first = xr
-                    first = k
+        if crossed or dipped:
+            first, x_first = _locate(phase, t, h, y, psi, p, K, P, F, g_old, x_hi, g_hi,
+                                     yd, g_tmp)
         if record:  # the screened points (in an event step, as many before the event)
             x_end = x_first if first >= 0 else 1.0
             for q in range(1, SAMPLES + 1):
                 xq = x_end * q / (SAMPLES + 1)
                 if n_rec < nrec:
                     _dense8(y, F, xq, yd)
-                    rec_t[n_rec] = t + xq * h
-                    rec_y[n_rec] = yd
-                    rec_phase[n_rec] = phase
-                    rec_psi[n_rec] = psi
-                    n_rec += 1
+                    n_rec = _push(record, rec_t, rec_y, rec_phase, rec_psi, n_rec, t + xq * h,
+                                  yd, phase, psi)
         if first >= 0:
-            t_ev = t + x_first * h
-            _dense8(y, F, x_first, yd)
-            y[:] = yd
-            t = t_ev
-            if record and n_rec < nrec:
-                rec_t[n_rec] = t
-                rec_y[n_rec] = y
-                rec_phase[n_rec] = phase
-                rec_psi[n_rec] = psi
-                n_rec += 1
-            new_phase, kind, status = _reset(phase, first, t, y, psi, p)
-            if n_ev < 512:
-                ev_t[n_ev] = t
-                ev_kind[n_ev] = kind if status == 0 else -status
-                n_ev += 1
+            t, phase, psi, status, n_td, n_sw, nfev, n_rec, n_ev, t_bp = _event(
+                first, x_first, phase, t, h, y, psi, p, K, P, F, yd, g_old,
+                max_touchdowns, n_td, n_sw, nfev, record, rec_t, rec_y, rec_phase, rec_psi,
+                n_rec, ev_t, ev_kind, n_ev)
             if status != 0:
                 break
-            phase = new_phase
-            if kind == 1:
-                n_td += 1
-                if n_td > max_touchdowns:
-                    status = st.EARLY_TOUCHDOWN
-            elif kind == 2:
-                n_sw += 1
-                psi += 0.5
-                if psi >= 1.0:
-                    psi -= 1.0
-            if record and n_rec < nrec:
-                rec_t[n_rec] = t
-                rec_y[n_rec] = y
-                rec_phase[n_rec] = phase
-                rec_psi[n_rec] = psi
-                n_rec += 1
-            _rhs(phase, t, y, psi, p, K[0])
-            nfev += 1
-            _guards(phase, t, y, psi, p, g_old)
-            for i in range(MAX_GUARDS):
-                if g_old[i] < 0.0:
-                    g_old[i] = 0.0
-            t_bp = next_breakpoint(t, psi, p)
             clipped = False
         else:
             t = t_new
@@ -302,16 +382,8 @@ def integrate(y0, phase0, psi0, p, t0, t1, rtol, atol,
                 K[0, i] = K[12, i]
             for i in range(MAX_GUARDS):
                 g_old[i] = g_new[i]
-            if record and n_rec < nrec:
-                rec_t[n_rec] = t
-                rec_y[n_rec] = y
-                rec_phase[n_rec] = phase
-                rec_psi[n_rec] = psi
-                n_rec += 1
-        fac = 10.0 if err == 0.0 else min(10.0, max(0.2, 0.9 * err ** -0.125))
-        h *= fac
-        if clipped and h < h_free:
-            h = h_free  # the clip, not the error, set the last step
+            n_rec = _push(record, rec_t, rec_y, rec_phase, rec_psi, n_rec, t, y, phase, psi)
+        h = _grow(h, err, -0.125, clipped, h_free)
     return (y, t, phase, psi, status, n_td, n_sw, nfev, rec_t, rec_y, rec_phase, rec_psi,
             n_rec, ev_t, ev_kind, n_ev)
 
@@ -416,6 +488,118 @@ def var_reset(phase, k, t, ya, psi, p):
     return new_phase, kind, status
 
 
+@njit(cache=True, inline="always")
+def _start_variational(phase, t, y, psi, p, K, g_old, t0, t1):
+    """First stage, armed guards, first breakpoint and initial step of a run.
+
+    Returns ``(h, t_bp, t_last_bp)``; fills ``K[0]`` with f(t, y) (one evaluation).
+    """
+    var_rhs(phase, t, y, psi, p, K[0])
+    # initial step size (Hairer's rule, simplified)
+    span = t1 - t0
+    h = min(span, 1e-3)
+    var_guards(phase, t, y, psi, p, g_old)
+    _arm(g_old)
+    t_bp = next_breakpoint(t, psi, p)
+    t_last_bp = t1 - 1e-12 * max(1.0, abs(t1))  # a breakpoint past this is t1 itself
+    return h, t_bp, t_last_bp
+
+
+@njit(cache=True, inline="always")
+def _locate_variational(phase, t, h, y, psi, p, K, P, F, g_old, x_hi, g_hi, yd, g_tmp):
+    """The first guard crossing inside the step, on the dense output.
+
+    Each guard ``k`` with ``x_hi[k] <= 1`` is below zero at ``x_hi[k]`` (value
+    ``g_hi[k]``) of the step; its crossing is located on [0, x_hi]. Returns
+    ``(first, x_first)``: the guard crossing first (-1 if none) and where, as a
+    fraction of the step (the first point past the boundary).
+    """
+    first = -1
+    x_first = 2.0
+    for k in range(MAX_GUARDS):
+        if x_hi[k] <= 1.0:
+            # Illinois false position on x in [0, x_hi], with a bisection
+            # every third iteration so the bracket always shrinks
+            a = 0.0
+            fa = g_old[k]
+            b = x_hi[k]
+            fb = g_hi[k]
+            side = 0
+            for it in range(200):
+                if it % 3 == 2:
+                    xr = 0.5 * (a + b)
+                    bis = True
+                else:
+                    xr = (a * fb - b * fa) / (fb - fa)
+                    bis = False
+                _dense_any(y, h, K, P, F, xr, yd)
+                var_guards(phase, t + xr * h, yd, psi, p, g_tmp)
+                fr = g_tmp[k]
+                if fr < 0.0:
+                    b = xr
+                    fb = fr
+                    if side == -1 and not bis:
+                        fa *= 0.5
+                    side = -1
+                else:
+                    a = xr
+                    fa = fr
+                    if side == 1 and not bis:
+                        fb *= 0.5
+                    side = 1
+                if fr == 0.0:
+                    b = xr  # landed on the boundary itself
+                    break
+                if (b - a) * h < 1e-16 * max(1.0, abs(t)):
+                    break
+            xr = b  # the first point past the boundary
+            if xr < x_first:
+                x_first = xr
+                first = k
+    return first, x_first
+
+
+@njit(cache=True, inline="always")
+def _event_variational(first, x_first, phase, t, h, y, psi, p, K, P, F, yd, g_old,
+           max_touchdowns, n_td, n_sw, nfev, record, rec_t, rec_y, rec_phase, rec_psi, n_rec,
+           ev_t, ev_kind, n_ev):
+    """Move to guard ``first``'s crossing at ``x_first`` of the step and apply its reset.
+
+    Records both sides of the event and logs it; restarts the step (``K[0]``,
+    armed ``g_old``) in the new phase. Returns ``(t, phase, psi, status, n_td,
+    n_sw, nfev, n_rec, n_ev, t_bp)``; ``status`` > 0 ends the run.
+    """
+    t_ev = t + x_first * h
+    _dense_any(y, h, K, P, F, x_first, yd)
+    y[:] = yd
+    t = t_ev
+    n_rec = _push(record, rec_t, rec_y, rec_phase, rec_psi, n_rec, t, y, phase, psi)
+    new_phase, kind, status = var_reset(phase, first, t, y, psi, p)
+    if n_ev < 512:
+        ev_t[n_ev] = t
+        ev_kind[n_ev] = kind if status == 0 else -status
+        n_ev += 1
+    if status != 0:
+        return t, phase, psi, status, n_td, n_sw, nfev, n_rec, n_ev, t
+    phase = new_phase
+    if kind == 1:
+        n_td += 1
+        if n_td > max_touchdowns:
+            status = st.EARLY_TOUCHDOWN
+    elif kind == 2:
+        n_sw += 1
+        psi += 0.5
+        if psi >= 1.0:
+            psi -= 1.0
+    n_rec = _push(record, rec_t, rec_y, rec_phase, rec_psi, n_rec, t, y, phase, psi)
+    var_rhs(phase, t, y, psi, p, K[0])
+    nfev += 1
+    var_guards(phase, t, y, psi, p, g_old)
+    _arm(g_old)
+    t_bp = next_breakpoint(t, psi, p)
+    return t, phase, psi, status, n_td, n_sw, nfev, n_rec, n_ev, t_bp
+
+
 @njit(cache=True)
 def integrate_variational(y0, phase0, psi0, p, t0, t1, rtol, atol,
               max_touchdowns, record, max_steps):
@@ -465,45 +649,17 @@ def integrate_variational(y0, phase0, psi0, p, t0, t1, rtol, atol,
     ev_t = np.zeros(512)
     ev_kind = np.zeros(512, dtype=np.int64)
     n_ev = 0
-    n_rec = 0
-    if record:
-        rec_t[0] = t
-        rec_y[0] = y
-        rec_phase[0] = phase
-        rec_psi[0] = psi
-        n_rec = 1
-    nfev = 0
+    n_rec = _push(record, rec_t, rec_y, rec_phase, rec_psi, 0, t, y, phase, psi)
     n_td = 0
     n_sw = 0
     status = 0
-    # initial step size (Hairer's rule, simplified)
-    var_rhs(phase, t, y, psi, p, K[0])
-    nfev += 1
-    span = t1 - t0
-    h = min(span, 1e-3)
-    var_guards(phase, t, y, psi, p, g_old)
-    for i in range(MAX_GUARDS):
-        if g_old[i] < 0.0:
-            g_old[i] = 0.0  # a guard starting at its boundary is armed
-    t_bp = next_breakpoint(t, psi, p)
-    t_last_bp = t1 - 1e-12 * max(1.0, abs(t1))  # a breakpoint past this is t1 itself
+    h, t_bp, t_last_bp = _start_variational(phase, t, y, psi, p, K, g_old, t0, t1)
+    nfev = 1
     steps = 0
     while t < t1 and status == 0:
-        if steps >= max_steps:
-            status = st.MAX_STEPS
+        status, h, h_free, t_new, clipped = _clip(t, t1, h, steps, max_steps, t_bp, t_last_bp)
+        if status != 0:
             break
-        if h > t1 - t:
-            h = t1 - t
-        if h < 1e-14 * max(1.0, abs(t)):
-            status = st.STEP_TOO_SMALL
-            break
-        # a step ends exactly on the next breakpoint of the clocks
-        h_free = h
-        t_new = t + h
-        clipped = t_bp < t_last_bp and t_new >= t_bp
-        if clipped:
-            h = t_bp - t
-            t_new = t_bp
         # --- one DOP853 step (K[0] holds f(t, y), the last step's f(t + h, y_new)) ---
         for s in range(1, 12):
             for i in range(n):
@@ -558,14 +714,8 @@ def integrate_variational(y0, phase0, psi0, p, t0, t1, rtol, atol,
             F[0, i] = dy
             F[1, i] = h * K[0, i] - dy
             F[2, i] = 2.0 * dy - h * (K[12, i] + K[0, i])
-        crossed = False
+        crossed = _crossings(g_old, g_new, x_hi, g_hi)
         dipped = False
-        for k in range(MAX_GUARDS):
-            x_hi[k] = 2.0
-            if g_old[k] >= 0.0 and g_new[k] < 0.0:
-                x_hi[k] = 1.0
-                g_hi[k] = g_new[k]
-                crossed = True
         for q in range(1, SAMPLES + 1):
             xq = q / (SAMPLES + 1)
             _hermite(y, F, xq, yd)
@@ -602,98 +752,24 @@ def integrate_variational(y0, phase0, psi0, p, t0, t1, rtol, atol,
                         x_hi[k] = 2.0
         first = -1
         x_first = 2.0
-        for k in range(MAX_GUARDS):
-            if x_hi[k] <= 1.0:
-                # Illinois false position on x in [0, x_hi], with a bisection
-                # every third iteration so the bracket always shrinks
-                a = 0.0
-                fa = g_old[k]
-                b = x_hi[k]
-                fb = g_hi[k]
-                side = 0
-                for it in range(200):
-                    if it % 3 == 2:
-                        xr = 0.5 * (a + b)
-                        bis = True
-                    else:
-                        xr = (a * fb - b * fa) / (fb - fa)
-                        bis = False
-                    _dense8(y, F, xr, yd)
-                    var_guards(phase, t + xr * h, yd, psi, p, g_tmp)
-                    fr = g_tmp[k]
-                    if fr < 0.0:
-                        b = xr
-                        fb = fr
-                        if side == -1 and not bis:
-                            fa *= 0.5
-                        side = -1
-                    else:
-                        a = xr
-                        fa = fr
-                        if side == 1 and not bis:
-                            fb *= 0.5
-                        side = 1
-                    if fr == 0.0:
-                        b = xr  # landed on the boundary itself
-                        break
-                    if (b - a) * h < 1e-16 * max(1.0, abs(t)):
-                        break
-                xr = b  # the first point past the boundary
-                if xr < x_first:
-                    x_first = xr
-                    first = k
+        if crossed or dipped:
+            first, x_first = _locate_variational(phase, t, h, y, psi, p, K, P, F, g_old, x_hi, g_hi,
+                                     yd, g_tmp)
         if record:  # the screened points (in an event step, as many before the event)
             x_end = x_first if first >= 0 else 1.0
             for q in range(1, SAMPLES + 1):
                 xq = x_end * q / (SAMPLES + 1)
                 if n_rec < nrec:
                     _dense8(y, F, xq, yd)
-                    rec_t[n_rec] = t + xq * h
-                    rec_y[n_rec] = yd
-                    rec_phase[n_rec] = phase
-                    rec_psi[n_rec] = psi
-                    n_rec += 1
+                    n_rec = _push(record, rec_t, rec_y, rec_phase, rec_psi, n_rec, t + xq * h,
+                                  yd, phase, psi)
         if first >= 0:
-            t_ev = t + x_first * h
-            _dense8(y, F, x_first, yd)
-            y[:] = yd
-            t = t_ev
-            if record and n_rec < nrec:
-                rec_t[n_rec] = t
-                rec_y[n_rec] = y
-                rec_phase[n_rec] = phase
-                rec_psi[n_rec] = psi
-                n_rec += 1
-            new_phase, kind, status = var_reset(phase, first, t, y, psi, p)
-            if n_ev < 512:
-                ev_t[n_ev] = t
-                ev_kind[n_ev] = kind if status == 0 else -status
-                n_ev += 1
+            t, phase, psi, status, n_td, n_sw, nfev, n_rec, n_ev, t_bp = _event_variational(
+                first, x_first, phase, t, h, y, psi, p, K, P, F, yd, g_old,
+                max_touchdowns, n_td, n_sw, nfev, record, rec_t, rec_y, rec_phase, rec_psi,
+                n_rec, ev_t, ev_kind, n_ev)
             if status != 0:
                 break
-            phase = new_phase
-            if kind == 1:
-                n_td += 1
-                if n_td > max_touchdowns:
-                    status = st.EARLY_TOUCHDOWN
-            elif kind == 2:
-                n_sw += 1
-                psi += 0.5
-                if psi >= 1.0:
-                    psi -= 1.0
-            if record and n_rec < nrec:
-                rec_t[n_rec] = t
-                rec_y[n_rec] = y
-                rec_phase[n_rec] = phase
-                rec_psi[n_rec] = psi
-                n_rec += 1
-            var_rhs(phase, t, y, psi, p, K[0])
-            nfev += 1
-            var_guards(phase, t, y, psi, p, g_old)
-            for i in range(MAX_GUARDS):
-                if g_old[i] < 0.0:
-                    g_old[i] = 0.0
-            t_bp = next_breakpoint(t, psi, p)
             clipped = False
         else:
             t = t_new
@@ -704,16 +780,8 @@ def integrate_variational(y0, phase0, psi0, p, t0, t1, rtol, atol,
                 K[0, i] = K[12, i]
             for i in range(MAX_GUARDS):
                 g_old[i] = g_new[i]
-            if record and n_rec < nrec:
-                rec_t[n_rec] = t
-                rec_y[n_rec] = y
-                rec_phase[n_rec] = phase
-                rec_psi[n_rec] = psi
-                n_rec += 1
-        fac = 10.0 if err == 0.0 else min(10.0, max(0.2, 0.9 * err ** -0.125))
-        h *= fac
-        if clipped and h < h_free:
-            h = h_free  # the clip, not the error, set the last step
+            n_rec = _push(record, rec_t, rec_y, rec_phase, rec_psi, n_rec, t, y, phase, psi)
+        h = _grow(h, err, -0.125, clipped, h_free)
     return (y, t, phase, psi, status, n_td, n_sw, nfev, rec_t, rec_y, rec_phase, rec_psi,
             n_rec, ev_t, ev_kind, n_ev)
 
