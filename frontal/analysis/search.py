@@ -35,7 +35,7 @@ from ..dynamics import validation
 from ..dynamics.validation import default_omega_max  # noqa: F401  (re-exported)
 from .continuation import Band, ContinuationSettings, Edge, arclength, multiplier_step
 from ..dynamics.models import get_model
-from .orbits import OrbitResult, multiplier_kind, periodic_orbit
+from .orbits import MapContext, OrbitResult, multiplier_kind, periodic_orbit, shoot
 from ..dynamics.params import ModelParams
 
 CROSSING = {"flip": "flip", "fold": "fold", "torus": "torus", "grazing": "grazing",
@@ -203,6 +203,11 @@ def _row(r: OrbitResult, route: str, accepted: bool) -> dict:
     return d
 
 
+def _margin_kind(name: str) -> str:
+    """Edge kind where margin ``name`` vanishes: ``fall`` for the tilt, else ``grazing``."""
+    return "fall" if name == "tilt_margin" else "grazing"
+
+
 def _kind(mu) -> str:
     k = multiplier_kind(mu)
     return "torus" if k == "complex" else k
@@ -221,6 +226,17 @@ PREDICTOR_POINTS = 5
 
 CHORD_POINTS = 3
 """Orbits whose exact Jacobians the chord matrix extrapolates through (a quadratic)."""
+
+
+def _spread(pts, om):
+    """The last orbits of ``pts`` (oldest first) that a polynomial may extrapolate to ``om``
+    through: it extrapolates well only about as far as its points are spaced, so the
+    oldest are dropped where the orbits are crowded (a shortened step) against the step
+    about to be taken."""
+    h = abs(om - pts[-1].omega)
+    while len(pts) > 2 and abs(pts[-1].omega - pts[0].omega) < 0.9 * (len(pts) - 1) * h:
+        pts = pts[1:]
+    return pts
 
 
 class _Branch:
@@ -247,8 +263,6 @@ class _Branch:
         if self.engine:
             # the engine's shooting directly: the search validated its inputs once,
             # and every guess is a state of this model's section
-            from .orbits import MapContext, shoot
-
             tol = {k: kw.pop(k) for k in ("rtol", "atol") if k in kw}
             ctx = MapContext.build(self.params, self.model, omega, kw.get("control"), **tol)
             r = shoot(ctx, self.params, **kw)
@@ -340,13 +354,7 @@ class _Branch:
         falls like the step to the fifth power, and one chord iteration
         usually reaches the map's noise.
         """
-        pts = seq[-PREDICTOR_POINTS:]
-        # a polynomial extrapolates well only about as far as its points are
-        # spaced: drop the order where the last orbits are crowded (a shortened
-        # step) against the step about to be taken
-        h = abs(om - seq[-1].omega)
-        while len(pts) > 2 and abs(pts[-1].omega - pts[0].omega) < 0.9 * (len(pts) - 1) * h:
-            pts = pts[1:]
+        pts = _spread(seq[-PREDICTOR_POINTS:], om)
         if len(pts) < 2:
             return seq[-1].state
         w = [r.omega for r in pts]
@@ -373,12 +381,10 @@ class _Branch:
         for r in reversed(seq[-CHORD_POINTS:]):
             if r.jacobian is None:
                 break
-            pts.append(r)
+            pts.insert(0, r)
         if not pts:
             return seq[-1].jacobian
-        h = abs(om - pts[0].omega)
-        while len(pts) > 2 and abs(pts[0].omega - pts[-1].omega) < 0.9 * (len(pts) - 1) * h:
-            pts = pts[:-1]
+        pts = _spread(pts, om)
         J = 0.0
         for i, a in enumerate(pts):  # Lagrange form
             w = 1.0
@@ -530,8 +536,7 @@ class _Branch:
                 om_root = last.omega + (0.0 - m1) * (p.omega - last.omega) / (m2 - m1)
         lo, hi = sorted((om_fail, last.omega))
         om_root = min(max(om_root, lo), hi)
-        kind = "fall" if name == "tilt_margin" else "grazing"
-        return Edge(kind, om_root, (lo, hi), event=name,
+        return Edge(_margin_kind(name), om_root, (lo, hi), event=name,
                     evidence={"margin_last": m1, "margin_unit": last.margins[name].unit,
                               "mu_last": _dominant(last),
                               "near_event": [st.SHORT.get(c, c) for c in near]},
@@ -723,8 +728,7 @@ class _Branch:
               "no_orbit_found": sorted(fails), "other_side": uns.omega}
         if name is not None:
             ev.update(margin_last=sta.margins[name].value, margin_unit=sta.margins[name].unit)
-            kind = "fall" if name == "tilt_margin" else "grazing"
-            return Edge(kind, 0.5 * (lo + hi), (lo, hi), event=name, evidence=ev,
+            return Edge(_margin_kind(name), 0.5 * (lo + hi), (lo, hi), event=name, evidence=ev,
                         precision=hi - lo)
         return Edge(_kind(uns.multipliers), 0.5 * (lo + hi), (lo, hi), evidence=ev,
                     precision=hi - lo)
