@@ -317,21 +317,35 @@ def _accel(phase, t, y, psi, p):
     two multipliers mu (its ground force): zdd = u + W mu with u = M_r^-1 f,
     W = M_r^-1 J2^T, (J2 W) mu = -Jdot2 zd - J2 u. Scalars only.
     """
+    L, u = _free_solve(phase, t, y, psi, p)
+    if phase == SS:
+        return u, 0.0, 0.0
+    e = _foot2(y, p)
+    z, mu0, mu1, _b0, _b1, _w0, _w1, _s00, _s01, _s11, _det = _leading_foot(L, u, e)
+    return z, mu0, mu1
+
+
+@njit(cache=True)
+def _free_solve(phase, t, y, psi, p):
+    """The Cholesky factor L of M_r and u = M_r^-1 (Q_r - h_r): the single-support
+    accelerations, and the free part of the double-support solution."""
     mT, mL, IT = _bodies(p)
     rho, d, lm, g = p[P_RHO], p[P_D], p[P_LM], p[P_G]
-    l1, ta, t1, l2, t2 = y[0], y[1], y[2], y[3], y[4]
-    l1d, tad, t1d, l2d, t2d = y[5], y[6], y[7], y[8], y[9]
-    e = ext_red_dynamics(l1, ta, t1, l2, t2, l1d, tad, t1d, l2d, t2d, mT, mL, IT, g, rho, d, lm)
+    e = ext_red_dynamics(y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7], y[8], y[9],
+                         mT, mL, IT, g, rho, d, lm)
     L = chol5(e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7], e[8], e[9], e[10], e[11], e[12],
               e[13], e[14])
     Q = _reduced_forces(phase, t, y, psi, p)
     f = (Q[0] - e[15], Q[1] - e[16], Q[2] - e[17], Q[3] - e[18], Q[4] - e[19])
-    u = chol5_solve(*(L + f))
-    if phase == SS:
-        return u, 0.0, 0.0
-    e = ext_red_foot2(l1, ta, t1, l2, t2, l1d, tad, t1d, l2d, t2d, mT, mL, IT, g, rho, d, lm)
-    z, mu0, mu1, _b0, _b1, _w0, _w1, _s00, _s01, _s11, _det = _leading_foot(L, u, e)
-    return z, mu0, mu1
+    return L, chol5_solve(*(L + f))
+
+
+@njit(cache=True)
+def _foot2(y, p):
+    """:func:`ext_red_foot2` at state ``y``: the leading foot's J2 rows and Jdot2 zd."""
+    mT, mL, IT = _bodies(p)
+    return ext_red_foot2(y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7], y[8], y[9],
+                         mT, mL, IT, p[P_G], p[P_RHO], p[P_D], p[P_LM])
 
 
 @njit(cache=True)
@@ -477,18 +491,11 @@ def jac(phase, t, y, psi, p, A):
             A[i, j] = 0.0
         A[i, 5 + i] = 1.0
     _force_jac(phase, p, A)
-    e = ext_red_dynamics(l1, ta, t1, l2, t2, l1d, tad, t1d, l2d, t2d, mT, mL, IT, g, rho, d, lm)
-    L = chol5(e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7], e[8], e[9], e[10], e[11], e[12],
-              e[13], e[14])
-    Q = _reduced_forces(phase, t, y, psi, p)
-    f = (Q[0] - e[15], Q[1] - e[16], Q[2] - e[17], Q[3] - e[18], Q[4] - e[19])
-    u = chol5_solve(*(L + f))
+    L, u = _free_solve(phase, t, y, psi, p)
     if phase == SS:
         a = u
     else:
-        e2 = ext_red_foot2(l1, ta, t1, l2, t2, l1d, tad, t1d, l2d, t2d, mT, mL, IT, g, rho, d,
-                           lm)
-        a, mu0, mu1, b0, b1, w0, w1, s00, s01, s11, det = _leading_foot(L, u, e2)
+        a, mu0, mu1, b0, b1, w0, w1, s00, s01, s11, det = _leading_foot(L, u, _foot2(y, p))
     D = ext_red_dynamics_jac(l1, ta, t1, l2, t2, l1d, tad, t1d, l2d, t2d, a[0], a[1], a[2],
                              a[3], a[4], mT, mL, IT, g, rho, d, lm)
     for i in range(5):
