@@ -305,3 +305,31 @@ def test_degenerate_fixed_ankle_is_rejected():
         periodic_orbit(p, "fixed_ankle", 20.0)
     # the fixed hip is fine with d = 0 (its mass matrix stays regular)
     assert periodic_orbit(p, "fixed_hip", 20.0).exists
+
+
+@pytest.mark.parametrize("model,omega", [("fixed_hip", 18.0), ("fixed_ankle", 20.0),
+                                         ("extended", 20.0)])
+def test_last_newton_map_with_the_variational_equations(model, omega):
+    """A Newton step expected to converge runs with the variational equations: the orbit,
+    its Jacobian and its margins are those of the separate run, with one map fewer."""
+    import frontal.analysis.orbits as O
+
+    ref = periodic_orbit(BENCHMARK, model, omega)
+    guess = ref.state + 1e-6 * np.maximum(1.0, np.abs(ref.state))
+    ctx = MapContext.build(BENCHMARK, model, omega)
+    plain = O.shoot(ctx, BENCHMARK, guess=guess, describe_orbit=False)
+    ctx2 = MapContext.build(BENCHMARK, model, omega)
+    # the exact Jacobian as chord matrix: the first step contracts by far more than 1e-6
+    fast = O.shoot(ctx2, BENCHMARK, guess=guess, describe_orbit=False, _jacobian=ref.jacobian,
+                   _rate=1e-6)
+    nmaps = fast.nmaps
+    assert fast.exists and plain.exists
+    assert np.max(np.abs(fast.state - ref.state)) <= 10 * O.map_noise(ctx, ref.state)
+    # the Jacobian handed back is the one at the returned state, bit for bit
+    assert np.array_equal(fast.jacobian, O.jacobian_variational(ctx2, fast.state))
+    assert fast.margins.flat() == O.shoot(MapContext.build(BENCHMARK, model, omega), BENCHMARK,
+                                          guess=fast.state, describe_orbit=False).margins.flat()
+    # the first step converged with the exact run: one map for the residual, one with DP
+    assert nmaps == 2
+    assert plain.nmaps > nmaps
+    assert fast.max_multiplier == pytest.approx(plain.max_multiplier, abs=1e-8)

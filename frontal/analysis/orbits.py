@@ -116,6 +116,18 @@ class MapContext:
     def section_status(self, x) -> int:
         return section_status(self.model, x, self.psi0, self.p)
 
+    def with_jacobian(self, x, record=False):
+        """``(P(x), status, DP(x) or None, flow or None)`` from one run with the variational
+        equations (``None`` when the model has none): what :meth:`__call__` returns, and
+        the Jacobian (and the recorded run) with it."""
+        if self.model.integrate_variational is None:
+            return None
+        s0 = self.section_status(x)
+        if s0:
+            self.nmaps += 1
+            return np.asarray(x, dtype=float).copy(), s0, None, None
+        return _variational(self, x, record)
+
     def __call__(self, x):
         """P(x) and a status code (0 when the half stride is a walking step)."""
         self.nmaps += 1
@@ -292,9 +304,17 @@ def jacobian_variational(ctx: "MapContext", x, record=False):
     the plain flow, and the event margins can be read from this record
     (:func:`frontal.analysis.margins.compute`) without another run.
     """
-    m = ctx.model
-    if m.integrate_variational is None:
+    if ctx.model.integrate_variational is None:
         return (None, None) if record else None
+    _fx, _s, J, flow = _variational(ctx, x, record)
+    return (J, flow) if record else J
+
+
+def _variational(ctx: "MapContext", x, record):
+    """One half stride with the variational equations: ``(P(x), status, DP or None, flow)``,
+    ``P(x)`` and the status bit-identical to the plain map's (``flow`` is ``None``
+    unless ``record``)."""
+    m = ctx.model
     n = len(x)
     ya = np.concatenate([np.asarray(x, float), np.eye(n).ravel()])
     args = (ya, 0, ctx.psi0, ctx.p, 0.0, 0.5 * ctx.period, ctx.rtol, ctx.atol, 1)
@@ -305,12 +325,13 @@ def jacobian_variational(ctx: "MapContext", x, record=False):
     ctx.nfev += int(out[7])
     ok = not (out[4] != 0 or out[5] != 1 or out[6] != 1 or out[2] != 0)
     J = out[0][n:].reshape(n, n).copy() if ok else None
-    if not record:
-        return J
-    n_rec = int(out[12])
-    flow = (out[0][:n].copy(), *out[1:9], np.ascontiguousarray(out[9][:n_rec, :n]),
-            *out[10:])
-    return J, flow
+    status = half_stride_status(int(out[4]), int(out[5]), int(out[6]), int(out[2]))
+    flow = None
+    if record:
+        n_rec = int(out[12])
+        flow = (out[0][:n].copy(), *out[1:9], np.ascontiguousarray(out[9][:n_rec, :n]),
+                *out[10:])
+    return out[0][:n].copy(), status, J, flow
 
 
 def _fd_steps(x):
@@ -388,13 +409,18 @@ class NewtonOutcome(tuple):
         walking steps (an event near the iterates), e.g. ``{1: 3}`` (flight).
     tol : float
         The stopping level actually used (the larger of ``tol`` and the map noise).
+    exact : tuple or None
+        ``(DP, flow)`` at the returned ``x`` when its map was evaluated with the
+        variational equations (see ``exact`` of :func:`newton`).
     """
 
-    def __new__(cls, x, res, status, it, J, history=(), trials=None, tol=math.nan):
+    def __new__(cls, x, res, status, it, J, history=(), trials=None, tol=math.nan,
+                exact=None):
         obj = super().__new__(cls, (x, res, status, it, J))
         obj.history = list(history)
         obj.trial_statuses = dict(trials or {})
         obj.tol = tol
+        obj.exact = exact
         return obj
 
     @property
@@ -416,7 +442,7 @@ def _default_jac(P):
     return lambda x, fx: jacobian_fd(P, x, central=False, fx=fx, report=True)
 
 
-def newton(P, x0, tol=None, max_iter=40, J0=None, jac=None):
+def newton(P, x0, tol=None, max_iter=40, J0=None, jac=None, exact=None, rate=None):
     """Damped Newton (chord) shooting for P(x) = x.
 
     Parameters
@@ -435,6 +461,17 @@ def newton(P, x0, tol=None, max_iter=40, J0=None, jac=None):
         ``jac(x, P(x)) -> (J or None, status)``; default: the variational
         Jacobian (with saltation matrices) for engine maps, finite
         differences with margin-aware probes otherwise.
+    exact : callable, optional
+        ``exact(x) -> (P(x), status, DP(x) or None, extra)``, the map evaluated
+        with its Jacobian (:meth:`MapContext.with_jacobian`). A full step whose
+        residual is predicted to reach ``tol`` is evaluated with it instead of
+        ``P``: if it converges, the Jacobian the caller wants at the orbit
+        comes with the last map (``NewtonOutcome.exact``); if not, it is the
+        next chord matrix. The prediction is the residual times the last
+        contraction rate of this solve, or ``rate`` before the first.
+    rate : float, optional
+        Expected ratio of the residuals after and before the first step (e.g.
+        from the previous solve of a continuation).
 
     Returns
     -------
@@ -464,6 +501,7 @@ def newton(P, x0, tol=None, max_iter=40, J0=None, jac=None):
     ref_res, ref_it = res, 0  # the residual to halve, and since when
     n_trials = ref_trials = 0
     was_slow = False
+    exact_at = None  # (DP, extra) at x, when x's map came with its Jacobian
     while res > tol and it < max_iter:
         it += 1
         if (it - ref_it > STALL_ITERATIONS or n_trials - ref_trials > STALL_MAPS) and \
@@ -489,9 +527,14 @@ def newton(P, x0, tol=None, max_iter=40, J0=None, jac=None):
         accepted = False
         scale = max(1.0, float(np.max(np.abs(x))))
         floor = res <= min(STAGNATION * noise, MAX_RESIDUAL * scale)
+        q = hist[-1] / hist[-2] if len(hist) >= 2 and hist[-2] > 0 else rate
+        with_exact = exact is not None and q is not None and q * res <= tol
         for k in range(14):
             xt = x + lam * dx
-            ft, s = P(xt)
+            if with_exact and k == 0:
+                ft, s, Jt, extra = exact(xt)
+            else:
+                ft, s, Jt = *P(xt), None
             n_trials += 1
             if s == 0:
                 rt = ft - xt
@@ -517,6 +560,17 @@ def newton(P, x0, tol=None, max_iter=40, J0=None, jac=None):
             J = None  # stale chord matrix: recompute and retry
             continue
         slow = rest > 0.2 * res
+        if Jt is not None:
+            # the map at xt came with its Jacobian: the orbit's, if xt converged,
+            # else the next chord matrix
+            J, exact_at, fresh, slow = Jt, (Jt, extra), True, False
+            x, fx, r, res = xt, ft, rt, rest
+            hist.append(res)
+            if res <= 0.5 * ref_res:
+                ref_res, ref_it, ref_trials = res, it, n_trials
+            was_slow = False
+            continue
+        exact_at = None
         # Broyden's rank-one update of the chord matrix along the step taken
         # (no map evaluations; turns the chord's linear rate superlinear)
         sx = xt - x
@@ -535,7 +589,7 @@ def newton(P, x0, tol=None, max_iter=40, J0=None, jac=None):
             fresh = False
         was_slow = slow
     status = st.OK if (res <= tol or stagnated) else st.NO_CONVERGENCE
-    return NewtonOutcome(x, res, status, it, J, hist, trials, tol)
+    return NewtonOutcome(x, res, status, it, J, hist, trials, tol, exact_at)
 
 
 def nelder_mead(P, x0, tol=1e-10, max_iter=20000):
@@ -638,13 +692,15 @@ def periodic_orbit(params: ModelParams, model="fixed_hip", omega: float = 20.0, 
 
 def shoot(P, params: ModelParams, guess=None, method="newton", control=None, tol=None,
           multipliers=True, jacobian="auto", describe_orbit=True, label=None,
-          margins=True, _jacobian=None) -> OrbitResult:
+          margins=True, _jacobian=None, _rate=None) -> OrbitResult:
     """Fixed point of the Poincare map ``P`` and its multipliers.
 
     ``P`` is a :class:`MapContext` or any object with the same interface
     (``P(x) -> (P(x), status)``, ``.model``, ``.omega``, ``.p``, ``.nmaps``,
     ``.describe(x)``), such as :class:`frontal.analysis.reference.ReferenceMap`; a map
     without ``integrate_variational`` support falls back to finite differences.
+    ``_jacobian`` and ``_rate`` are Newton's first chord matrix and expected first
+    contraction (``J0`` and ``rate`` of :func:`newton`), from a continuation.
     """
     if method not in ("newton", "nelder-mead"):
         raise ValueError(f"method must be 'newton' or 'nelder-mead', got {method!r}")
@@ -660,13 +716,18 @@ def shoot(P, params: ModelParams, guess=None, method="newton", control=None, tol
             raise ValueError(f"guess must have shape ({m.section_dim},), got {x0.shape}")
     variational_ok = isinstance(P, MapContext) and m.integrate_variational is not None
     near, hist = 0, []
+    exact_at = None
     if method == "newton":
-        jac = None
+        jac = exact = None
         if jacobian == "fd" or not variational_ok:
             jac = lambda x, fx: jacobian_fd(P, x, central=False, fx=fx, report=True)  # noqa: E731
-        out = newton(P, x0, tol=tol, J0=_jacobian, jac=jac)
+        elif multipliers:
+            # the map expected to converge runs with the variational equations (and the
+            # record for the margins): the multipliers then cost no extra half stride
+            exact = lambda x: P.with_jacobian(x, record=margins)  # noqa: E731
+        out = newton(P, x0, tol=tol, J0=_jacobian, jac=jac, exact=exact, rate=_rate)
         x, res, status, it, J = out
-        near, hist = out.near_event, out.history
+        near, hist, exact_at = out.near_event, out.history, out.exact
     else:
         x, res, status, it = nelder_mead(P, x0, tol=1e-10 if tol is None else tol)
     result = OrbitResult(model=m.name, omega=P.omega, params=params, state=x,
@@ -679,7 +740,9 @@ def shoot(P, params: ModelParams, guess=None, method="newton", control=None, tol
         if jacobian in ("auto", "variational"):
             if not variational_ok and jacobian == "variational":
                 raise ValueError(f"model {m.name!r} has no variational integrator here; use 'fd'")
-            if variational_ok:
+            if variational_ok and exact_at is not None:
+                J, flow = exact_at
+            elif variational_ok:
                 J, flow = jacobian_variational(P, x, record=margins)
         if J is None and jacobian != "variational":
             J, js = jacobian_fd(P, x, central=True, report=True)

@@ -203,6 +203,13 @@ def _row(r: OrbitResult, route: str, accepted: bool) -> dict:
     return d
 
 
+def _rate(r: OrbitResult):
+    """The first contraction of ``r``'s Newton solve (residual after / before its first
+    step), or ``None``: what a neighbouring solve from a like guess may expect."""
+    h = r.history
+    return h[1] / h[0] if h is not None and len(h) >= 2 and h[0] > 0 else None
+
+
 def _margin_kind(name: str) -> str:
     """Edge kind where margin ``name`` vanishes: ``fall`` for the tilt, else ``grazing``."""
     return "fall" if name == "tilt_margin" else "grazing"
@@ -271,9 +278,9 @@ class _Branch:
         self.nmaps += r.nmaps
         return r
 
-    def solve(self, omega, guess, J=None, route="predictor"):
+    def solve(self, omega, guess, J=None, route="predictor", rate=None):
         """One warm-started solve (a stale chord matrix is retried with a fresh Jacobian)."""
-        r = self._call(omega, route, guess=guess, _jacobian=J)
+        r = self._call(omega, route, guess=guess, _jacobian=J, _rate=rate)
         if not r.exists and J is not None and not r.near_event:
             r = self._call(omega, route, guess=guess)
         return r
@@ -430,7 +437,7 @@ class _Branch:
                 jumps += 1
             om = last.omega + direction * hs
             om = max(om, bound) if direction < 0 else min(om, bound)
-            r = self.solve(om, self.predictor(seq, om), self.chord(seq, om))
+            r = self.solve(om, self.predictor(seq, om), self.chord(seq, om), rate=_rate(last))
             if r.exists:
                 self.accept(r, "predictor")
                 seq.append(r)
@@ -600,7 +607,8 @@ class _Branch:
         :meth:`locate_edge`, rather than retried here)."""
         near = a if abs(om - a.omega) <= abs(om - b.omega) else b
         guess = a.state + (b.state - a.state) * (om - a.omega) / (b.omega - a.omega)
-        return self._call(om, "bisection", guess=guess, _jacobian=near.jacobian)
+        return self._call(om, "bisection", guess=guess, _jacobian=near.jacobian,
+                          _rate=_rate(near))
 
     def _crossing(self, a, b):
         """Where max|mu| = 1 between ``a`` (above) and ``b`` (below), by interpolation.
