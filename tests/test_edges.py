@@ -431,6 +431,77 @@ def test_multiplier_step_grows_only_far_from_a_crossing():
     assert multiplier_step([20.5, 20.0], [0.5, 0.5], s0) == 0.5
 
 
+# ---------------------------------------------------------------- resolution of the sampling
+def test_critical_bump_is_where_a_parabolic_bump_first_crosses_twice():
+    from frontal.analysis.continuation import critical_bump
+
+    s = np.linspace(0.0, 1.0, 200001)
+    for a, b in [(0.3, 0.3), (0.02, 0.5), (0.0, 0.4), (-0.1, -0.7), (0.2, 0.05)]:
+        E = float(critical_bump(a, b))
+        toward = -np.sign(b) if b != 0 else -1.0
+        for f, twice in ((0.98, False), (1.02, True)):
+            curve = a + (b - a) * s + toward * f * E * 4 * s * (1 - s)
+            inside = curve[1:-1] * np.sign(b)
+            assert bool(np.any(inside < 0)) == twice, (a, b, f)
+    # a crossing step: the larger offset
+    assert critical_bump(-0.1, 0.3) == pytest.approx(0.3)
+
+
+def test_resolution_ratios_flag_a_dip_between_samples_and_not_a_smooth_curve():
+    from frontal.analysis.continuation import resolution_ratios
+
+    w = np.arange(30.0, 10.0, -0.6)
+    smooth = 0.9 + 1e-4 * (w - 20.0) ** 2 + 1e-6 * (w - 20.0) ** 3
+    q = resolution_ratios(w, smooth[:, None], [1.0])
+    assert np.nanmax(q) < 1e-3  # a cubic: each side's quadratic misses by the cubic term only
+    # the same curve sampled with a cluster (as around a located edge) stays resolved
+    wc = np.sort(np.concatenate([w, [20.004, 20.002, 19.999]]))[::-1]
+    smooth_c = 0.9 + 1e-4 * (wc - 20.0) ** 2 + 1e-6 * (wc - 20.0) ** 3
+    assert np.nanmax(resolution_ratios(wc, smooth_c[:, None], [1.0])) < 1e-3
+    # a narrow unstable bump between samples (its flank shows at the neighbours)
+    bump = 0.97 + 0.05 * np.exp(-((w - 20.1) / 0.35) ** 2)
+    q = resolution_ratios(w, bump[:, None], [1.0])
+    flagged = w[np.nan_to_num(q) > 1.0]
+    assert np.any((flagged > 19.0) & (flagged < 21.5))
+    assert np.all(np.nan_to_num(q[(w > 23) | (w < 17)]) <= 1.0)
+    # margins (threshold 0) are judged the same way, and a curve on its threshold is skipped
+    both = np.column_stack([smooth, np.zeros_like(w)])
+    assert np.nanmax(resolution_ratios(w, both, [1.0, 0.0])) < 1e-3
+
+
+def test_benchmark_fixed_hip_steps_are_resolved_after_refinement(hip_edge):
+    """The fixed-step walk's coarse steps sit next to the lower flip edge and the branch
+    end; refining them changes neither the band nor omega_s,min beyond the resolution."""
+    u = hip_edge.unresolved
+    assert len(u) >= 1
+    assert np.all(u.resolution > 1.0)
+    r = min_stride_frequency(BENCHMARK, "fixed_hip", refine=True)
+    assert r.unresolved.empty
+    assert r.n_bands == hip_edge.n_bands == 1
+    for a, b in zip(r.bands, hip_edge.bands):
+        assert abs(a.omega_low - b.omega_low) <= 0.01
+        assert abs(a.omega_high - b.omega_high) <= 0.01
+        assert (a.lower.kind, a.upper.kind) == (b.lower.kind, b.upper.kind)
+    assert abs(r.omega - hip_edge.omega) <= 0.01
+    assert (r.branch.route == "refine").any()
+
+
+def test_refinement_recovers_the_band_a_coarse_walk_steps_over():
+    """max_step = 4 step walks over the extended benchmark's unstable sliver near
+    16.2 rad/s (two bands); refining the steps coarser than the curves finds it again."""
+    from frontal.dynamics.validation import default_omega_max
+
+    step = default_omega_max(BENCHMARK) / 60
+    coarse = min_stride_frequency(BENCHMARK, "extended", max_step=4 * step)
+    fine = min_stride_frequency(BENCHMARK, "extended", max_step=4 * step, refine=True)
+    assert coarse.n_bands == 2
+    assert len(coarse.unresolved) > 0
+    assert fine.n_bands == 3
+    lows = sorted(b.omega_low for b in fine.bands)
+    assert 16.1 < lows[1] < 16.3
+    assert abs(fine.omega - coarse.omega) <= 0.01
+
+
 @pytest.mark.parametrize("bad", [0.1, -1.0, float("nan"), "big"])
 def test_max_step_is_validated(bad):
     with pytest.raises(ValueError, match="max_step"):

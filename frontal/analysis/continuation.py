@@ -141,6 +141,128 @@ def multiplier_step(omegas, mus, settings: "ContinuationSettings") -> float:
     return min(max(h, s.step), s.max_step)
 
 
+def extrapolate(omegas, values, om):
+    """The polynomial through ``(omegas[i], values[i])`` (arrays or floats), evaluated at ``om``
+    (Newton's divided differences, most recent point first)."""
+    w = list(omegas)[::-1]
+    coef = list(values)[::-1]
+    for k in range(1, len(w)):
+        for i in range(len(w) - 1, k - 1, -1):
+            coef[i] = (coef[i] - coef[i - 1]) / (w[i] - w[i - k])
+    x = coef[-1]
+    for i in range(len(w) - 2, -1, -1):
+        x = coef[i] + (om - w[i]) * x
+    return x
+
+
+RESOLUTION_SAFETY = 0.25
+"""A sampled curve counts as resolved at an orbit when the quadratic through orbits before it
+predicts it within this fraction of its distance from its threshold."""
+
+
+def _nodes(w, i, k, step):
+    """Three orbits on one side of the step (i - 1, i) of the ordered ``w`` for predicting
+    its end ``k`` (``i`` from above with ``step`` -1, ``i - 1`` from below with +1): the
+    neighbour of the other end, then each next one at least half the step beyond the
+    last taken, so the quadratic never extrapolates further than about twice its
+    spacing. ``None`` if the branch ends first."""
+    gap = 0.5 * abs(w[i] - w[i - 1])
+    out = [k + step]
+    j = k + 2 * step
+    while 0 <= j < len(w) and len(out) < 3:
+        if abs(w[j] - w[out[-1]]) >= gap:
+            out.append(j)
+        j += step
+    return out if len(out) == 3 else None
+
+
+def critical_bump(a, b):
+    """The smallest bump that makes a curve cross its threshold twice between two orbits.
+
+    ``a``, ``b``: the curve's offsets from its threshold at the two ends. With
+    the curve the chord between them plus a parabolic bump of height E
+    towards the threshold, E s (1 - s) 4 at the fraction s of the step, two
+    crossings appear when E exceeds ((sqrt|a| + sqrt|b|) / 2)^2 for ends on
+    one side (|a| for equal ends, |b| / 4 when ``a`` is 0: a step starting at a
+    crossing still needs a bump a quarter of the way to the other end). For
+    ends on opposite sides (one crossing, located between them) it is the
+    larger offset: the bump that could add two more.
+    """
+    a = np.abs(a) * np.sign(a * b)
+    aa, bb = np.abs(a), np.abs(b)
+    return np.where(a >= 0, 0.25 * (np.sqrt(aa) + np.sqrt(bb)) ** 2, np.maximum(aa, bb))
+
+
+def _quadratic_at(w, v, nodes, k):
+    """Each row of ``nodes`` (m, 3): the quadratic through those orbits of ``(w, v)``
+    evaluated at orbit ``k[row]`` (Lagrange form, vectorised)."""
+    x = w[k]
+    a, b, c = (w[nodes[:, j]] for j in range(3))
+    la = (x - b) * (x - c) / ((a - b) * (a - c))
+    lb = (x - a) * (x - c) / ((b - a) * (b - c))
+    lc = (x - a) * (x - b) / ((c - a) * (c - b))
+    return (la[:, None] * v[nodes[:, 0]] + lb[:, None] * v[nodes[:, 1]]
+            + lc[:, None] * v[nodes[:, 2]])
+
+
+def resolution_ratios(omegas, values, thresholds):
+    """How well a sampled branch resolves the curves that decide what it shows.
+
+    ``omegas`` (n,): the orbits in order along the branch (top down);
+    ``values`` (n, k): curves sampled there (NaN where one is missing);
+    ``thresholds`` (k,): where each switches (1 for a multiplier modulus, 0 for
+    an event margin). For the step from orbit i-1 to orbit i, each end is
+    predicted, curve by curve, by the quadratic through three orbits beyond the
+    other end (:func:`_nodes`): i from the orbits above i-1, and i-1 from those
+    below i. A prediction's ratio is its largest error over
+    :data:`RESOLUTION_SAFETY` times the smallest bump that would make the
+    curve cross its threshold twice within the step (:func:`critical_bump`;
+    the prediction error stands for the bump that the step's sampling cannot
+    see). The step's ratio is the smaller of the two sides': a side
+    whose orbits lie across a kink of max|mu| (where another multiplier takes
+    over, as at a stability edge) predicts badly though the step itself may
+    be smooth.
+
+    A ratio at most 1 means that the step resolves the curves: seen from
+    either side, none bends between two orbits by as much as a fraction of its
+    distance from switching, so a band or an event cannot hide between them
+    unless it is much narrower than anything the orbits show. Above 1 the
+    sampling is coarser than the curves' features there, and something
+    narrower than the step may be missed. Returns an (n,) array (entry i for
+    the step from i-1 to i), NaN where neither side has three orbits or no
+    curve can be compared.
+    """
+    w = np.asarray(omegas, float)
+    v = np.asarray(values, float).reshape(len(w), -1)
+    thr = np.asarray(thresholds, float)
+    out = np.full(len(w), np.nan)
+    rows, ks, nodes = [], [], []
+    for i in range(1, len(w)):
+        if w[i] == w[i - 1]:
+            continue
+        for k, step in ((i, -1), (i - 1, +1)):
+            nd = _nodes(w, i, k, step)
+            if nd is not None:
+                rows.append(i)
+                ks.append(k)
+                nodes.append(nd)
+    if not rows:
+        return out
+    rows, ks, nodes = np.array(rows), np.array(ks), np.array(nodes)
+    pred = _quadratic_at(w, v, nodes, ks)
+    E = critical_bump(v[rows - 1] - thr, v[rows] - thr)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        # a curve on its threshold at both ends (a double support that lasts no
+        # time) says nothing about the step
+        q = np.where(E > 0, np.abs(v[ks] - pred) / (RESOLUTION_SAFETY * E), np.nan)
+    side = np.where(np.all(np.isnan(q), axis=1), np.nan,
+                    np.max(np.where(np.isnan(q), -np.inf, q), axis=1))
+    for i, x in zip(rows, side):  # the better-conditioned side of each step
+        if not math.isnan(x):
+            out[i] = x if math.isnan(out[i]) else min(out[i], x)
+    return out
+
+
 @dataclass
 class Edge:
     """A special point of a branch: where a stable band starts or ends, and why.

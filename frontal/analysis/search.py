@@ -33,7 +33,8 @@ from . import margins as mg
 from ..dynamics import status as st
 from ..dynamics import validation
 from ..dynamics.validation import default_omega_max  # noqa: F401  (re-exported)
-from .continuation import Band, ContinuationSettings, Edge, arclength, multiplier_step
+from .continuation import (Band, ContinuationSettings, Edge, arclength, extrapolate,
+                           multiplier_step, resolution_ratios)
 from ..dynamics.models import get_model
 from .orbits import MapContext, OrbitResult, multiplier_kind, periodic_orbit, shoot
 from ..dynamics.params import ModelParams
@@ -123,6 +124,25 @@ class MinFrequencyResult:
     def n_bands(self) -> int:
         return len(self.bands)
 
+    @property
+    def unresolved(self) -> pd.DataFrame:
+        """The steps of the sampled branch that are coarser than its curves.
+
+        One row per accepted orbit whose step from the accepted orbit above it
+        has a resolution ratio above 1 (:func:`branch_resolution`):
+        ``omega_from``, ``omega`` and ``resolution``. Between those two orbits
+        a band or an event narrower than the step may hide; ``refine=True``
+        (or a smaller ``step``) samples them finer.
+        """
+        b = self.branch
+        if not len(b):
+            return pd.DataFrame(columns=["omega_from", "omega", "resolution"])
+        q = branch_resolution(b)
+        acc = b[b.accepted & b.status.eq(st.OK)].sort_values("omega", ascending=False)
+        out = pd.DataFrame({"omega_from": acc.omega.shift(1), "omega": acc.omega,
+                            "resolution": q[acc.index]})
+        return out[out.resolution > 1.0].reset_index(drop=True)
+
     def bands_text(self) -> str:
         """``[low, high] (lower kind / upper kind); ...`` in rad/s, top down."""
         return "; ".join(f"[{b.omega_low:.2f}, {b.omega_high:.2f}] ({b.lower.kind}/{b.upper.kind})"
@@ -136,6 +156,11 @@ class MinFrequencyResult:
             lines.append(f"  {e.kind:<14s} omega = {e.omega:9.4f} rad/s  bracket "
                          f"[{e.bracket[0]:.4f}, {e.bracket[1]:.4f}]  value {e.value:.4g}{ev}")
         lines.append(f"  bands: {self.bands_text() or 'none'}")
+        u = self.unresolved
+        if len(u):
+            w = u.loc[u.resolution.idxmax()]
+            lines.append(f"  {len(u)} steps coarser than the branch's curves (largest ratio "
+                         f"{w.resolution:.3g}, [{w.omega:.4f}, {w.omega_from:.4f}] rad/s)")
         lines.append(f"  omega_s,min = {self.omega:.4f} rad/s ({self.rule} band, "
                      f"lower edge {self.crossing})")
         return "\n".join(lines)
@@ -228,6 +253,13 @@ MAX_EDGE_FAILURES = 8
 """Solves without an orbit that an edge location spends before it settles for the bracket."""
 
 
+REFINE_FLOOR = 1 / 8
+"""With ``refine``, a step coarser than the branch's curves is halved down to this fraction of
+``step``."""
+
+MAX_REFINE = 120
+"""With ``refine``, at most this many orbit solves refine the sampled branch."""
+
 PREDICTOR_POINTS = 5
 """Orbits the walk's predictor extrapolates through (a quartic)."""
 
@@ -262,6 +294,7 @@ class _Branch:
         self.special = []
         self.scales = mg.scales(params)
         self.until_stable = until_stable  # stop walking at the first stable orbit
+        self.refine_steps = False  # halve the steps coarser than the curves (refine)
 
     # ------------------------------------------------------------ solves
     def _call(self, omega, route, **kw):
@@ -364,17 +397,7 @@ class _Branch:
         pts = _spread(seq[-PREDICTOR_POINTS:], om)
         if len(pts) < 2:
             return seq[-1].state
-        w = [r.omega for r in pts]
-        # Newton's divided differences, most recent orbit first
-        pts, w = pts[::-1], w[::-1]
-        coef = [r.state for r in pts]
-        for k in range(1, len(pts)):
-            for i in range(len(pts) - 1, k - 1, -1):
-                coef[i] = (coef[i] - coef[i - 1]) / (w[i] - w[i - k])
-        x = coef[-1]
-        for i in range(len(pts) - 2, -1, -1):
-            x = coef[i] + (om - w[i]) * x
-        return x
+        return extrapolate([r.omega for r in pts], [r.state for r in pts], om)
 
     @staticmethod
     def chord(seq, om):
@@ -741,6 +764,57 @@ class _Branch:
         return Edge(_kind(uns.multipliers), 0.5 * (lo + hi), (lo, hi), evidence=ev,
                     precision=hi - lo)
 
+    def resolution(self, pts):
+        """The resolution ratio of each step between the orbits ``pts`` (top down), see
+        :func:`frontal.analysis.continuation.resolution_ratios`."""
+        names = sorted({n for r in pts if r.margins for n in r.margins})
+        v = np.array([[r.max_multiplier] + [r.margins[n].value if r.margins and n in r.margins
+                                            else math.nan for n in names] for r in pts])
+        return resolution_ratios([r.omega for r in pts], v, [1.0] + [0.0] * len(names))
+
+    def refine(self):
+        """Halve every step of the sampled branch that is coarser than its curves.
+
+        A step whose resolution ratio exceeds 1 gets an orbit at its middle
+        (from the cubic through the two orbits on each side), and the ratios
+        are recomputed, until every step is resolved or narrower than
+        :data:`REFINE_FLOOR` times ``step`` (or :data:`MAX_REFINE` solves). Where
+        the middle has no orbit (a gap in the branch), the quarter points are
+        tried instead, and that step is not split again.
+        Stability changes that the finer sampling reveals are located as usual.
+        """
+        floor = 2 * REFINE_FLOOR * self.s.step
+        tried = set()
+        n = 0
+        while n < MAX_REFINE:
+            pts = sorted(self.acc, key=lambda r: -r.omega)
+            q = self.resolution(pts)
+            todo = [i for i in range(1, len(pts)) if q[i] > 1.0
+                    and pts[i - 1].omega - pts[i].omega > floor * 0.9999
+                    and (pts[i - 1].omega, pts[i].omega) not in tried]
+            if not todo:
+                break
+            for i in todo:
+                a, b = pts[i - 1], pts[i]
+                tried.add((a.omega, b.omega))
+                nodes = pts[max(0, i - 2):i + 2]
+                # the middle; where it has no orbit, the quarter points (from each side)
+                for f in (0.5, 0.25, 0.75):
+                    if n >= MAX_REFINE:
+                        return
+                    om = a.omega + f * (b.omega - a.omega)
+                    guess = extrapolate([r.omega for r in nodes], [r.state for r in nodes], om)
+                    side = a if f <= 0.5 else b
+                    r = self._call(om, "refine", guess=guess, _jacobian=side.jacobian,
+                                   _rate=_rate(side))
+                    n += 1
+                    if r.exists:
+                        self.accept(r, "refine")
+                    else:
+                        self.rows.append(_row(r, "refine", False))
+                    if f == 0.5 and r.exists:
+                        break
+
     def run(self):
         top = self.first_orbit()
         if top is None:
@@ -749,6 +823,8 @@ class _Branch:
         if top.omega < self.s.omega_max - 1e-9:
             top_end = self.walk([top], +1)  # where the branch begins, above the start
         end = self.walk([top], -1)
+        if self.refine_steps:
+            self.refine()
         pts = sorted(self.acc, key=lambda r: -r.omega)
         changes = [(pts[i], pts[i + 1]) for i in range(len(pts) - 1)
                    if pts[i].stable != pts[i + 1].stable]
@@ -794,6 +870,25 @@ class _Branch:
                     precision=a.omega - b.omega)
 
 
+def branch_resolution(branch: pd.DataFrame) -> pd.Series:
+    """How well a search's sampled branch resolves its curves, step by step.
+
+    ``branch``: a :attr:`MinFrequencyResult.branch` table. For each accepted
+    orbit (top down) the resolution ratio of the step from the accepted orbit
+    above it, over the largest multiplier modulus and the event margins
+    (:func:`frontal.analysis.continuation.resolution_ratios`); NaN for the
+    other rows. Above 1 the step is coarser than the curves' features.
+    """
+    out = pd.Series(np.nan, index=branch.index, name="resolution")
+    if not len(branch):
+        return out
+    b = branch[branch.accepted & branch.status.eq(st.OK)].sort_values("omega", ascending=False)
+    cols = ["max_multiplier"] + [c for c in b.columns if c.startswith("margin_")]
+    out[b.index] = resolution_ratios(b.omega.to_numpy(float), b[cols].to_numpy(float),
+                                     [1.0] + [0.0] * (len(cols) - 1))
+    return out
+
+
 def _reason(edge: Edge) -> str:
     if edge is None:
         return "no stable cycle between omega_min and omega_max"
@@ -807,7 +902,7 @@ def _reason(edge: Edge) -> str:
 def min_stride_frequency(params: ModelParams, model="fixed_hip", control=None,
                          omega_max=None, omega_min=None, step=None, resolution=0.01,
                          rtol=None, atol=None, orbit_fn=None, rule="lowest", step_min=None,
-                         max_points=3000, max_step=None) -> MinFrequencyResult:
+                         max_points=3000, max_step=None, refine=False) -> MinFrequencyResult:
     """Minimum stride frequency omega_s,min for a stable symmetric cycle.
 
     Parameters
@@ -832,6 +927,12 @@ def min_stride_frequency(params: ModelParams, model="fixed_hip", control=None,
         ``step`` (a fixed-step walk). Larger values save orbit solves but can
         miss a band narrower than the step whose multiplier curve rises
         sharply from far below 1 (the extended benchmark has one, 0.08 rad/s wide).
+    refine : bool
+        Halve every step of the sampled branch that is coarser than the
+        branch's curves (its resolution ratio exceeds 1, see
+        :attr:`MinFrequencyResult.unresolved`) down to ``step / 8``, before the
+        stability edges are located: slower, and a band narrower than
+        ``step`` that the walk stepped over is found where the curves show it.
     resolution : float
         Width to which stability edges are bracketed (rad/s), default 0.01.
     step_min : float, optional
@@ -869,6 +970,7 @@ def min_stride_frequency(params: ModelParams, model="fixed_hip", control=None,
     if atol is not None:
         kw["atol"] = atol
     br = _Branch(params, model, control, settings, kw, orbit_fn)
+    br.refine_steps = refine
     end, bands = br.run()
     branch = pd.DataFrame(br.rows)
     if len(branch):

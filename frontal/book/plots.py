@@ -435,3 +435,45 @@ def liftoff_tangency_figure(df, fig=None):
     axes[0].set_xlim(max(om.min(), lo - 0.08), min(om.max(), hi + 0.06))
     fig.tight_layout()
     return fig
+
+
+def sampling_figure(df, cases=None, fig=None):
+    """How finely each benchmark search samples its branch, step by step.
+
+    ``df``: rows of :func:`frontal.book.studies_edges.sampling_study`. One panel per
+    (case, model) with step rows: the resolution ratio of each step (at its
+    middle) for the search as run (dots) and refined (crosses), on a log scale;
+    above the line at 1 a step is coarser than the branch's curves. Steps ending
+    on an unstable orbit are pale. Returns the figure.
+    """
+    import matplotlib.pyplot as plt
+
+    st_ = df[df.row == "step"]
+    keys = cases or list(dict.fromkeys(zip(st_.case, st_.model)))
+    fig = fig or plt.figure(figsize=(4.0 * len(keys), 3.2))
+    axes = np.atleast_1d(fig.subplots(1, len(keys), sharey=True))
+    for k, (ax, (case, model)) in enumerate(zip(axes, keys)):
+        g = st_[(st_.case == case) & (st_.model == model)]
+        for refined, marker, c in ((False, "o", "C0"), (True, "x", "C1")):
+            h = g[g.refined.astype(bool) == refined]
+            mid = 0.5 * (h.omega + h.omega_from)
+            q = np.maximum(h.resolution.astype(float), 1e-6)
+            stable = h.stable.astype(bool)
+            label = "refined" if refined else "as run"
+            ax.scatter(mid[stable], q[stable], marker=marker, s=14, color=c,
+                       label=f"{label}, stable")
+            ax.scatter(mid[~stable], q[~stable], marker=marker, s=14, color=c, alpha=0.35,
+                       label=f"{label}, unstable")
+        ax.axhline(1.0, color="k", lw=0.8)
+        ax.set_yscale("log")
+        ax.set_xlabel(r"stride frequency $\omega_s$ (rad/s)")
+        ax.set_title(f"({'abcdef'[k]}) {model.replace('_', ' ')}, {case}", fontsize=9, loc="left")
+        ax.grid(alpha=0.3)
+    from matplotlib.ticker import MaxNLocator
+
+    for ax in axes:
+        ax.xaxis.set_major_locator(MaxNLocator(5, prune="both"))
+    axes[0].set_ylabel("resolution ratio of the step")
+    axes[0].legend(fontsize=6, loc="lower left")
+    fig.tight_layout()
+    return fig

@@ -329,3 +329,90 @@ def tolerance_study(recompute=False, quick=False, executor=None):
     p = {"params": BENCHMARK, "cases": [list(c) for c in cases], "rtol": list(tols),
          "atol": "rtol / 100"}
     return _cached("edge_tolerance", p, compute, recompute, quick)
+
+
+# --------------------------------------------------------------------------
+# is the branch sampled finely enough?
+# --------------------------------------------------------------------------
+SAMPLING_CASES = (("benchmark", "fixed_hip", 1), ("benchmark", "fixed_ankle", 1),
+                  ("benchmark", "extended", 1), ("benchmark, max_step = 4 step", "extended", 4))
+"""(case, model, max_step as a multiple of the default step) searched at the benchmark."""
+
+
+def _steps(r, case, model, refined):
+    """The resolution ratio of every step of a search's sampled branch (rows for the figure)."""
+    from ..analysis.search import branch_resolution
+
+    b = r.branch
+    q = branch_resolution(b)
+    acc = b[b.accepted & q.notna()].sort_values("omega", ascending=False)
+    above = b[b.accepted & b.status.eq(0)].sort_values("omega", ascending=False).omega.shift(1)
+    return [{"row": "step", "case": case, "model": model, "refined": refined,
+             "omega": float(o), "omega_from": float(above[i]), "resolution": float(q[i]),
+             "stable": bool(s)} for i, o, s in zip(acc.index, acc.omega, acc.stable)]
+
+
+def _sampling_point(item) -> dict:
+    """One search's default and refined runs: omega_s,min, bands and how well each sampled."""
+    from ..dynamics.params import ModelParams
+    from ..dynamics.validation import default_omega_max
+
+    case, model, factor, index, prm, with_steps = item
+    params = ModelParams(**prm)
+    kw = {} if factor == 1 else {"max_step": factor * default_omega_max(params) / 60}
+    a = min_stride_frequency(params, model, **kw)
+    b = min_stride_frequency(params, model, refine=True, **kw)
+    ua, ub = a.unresolved, b.unresolved
+    worst = ua.loc[ua.resolution.idxmax()] if len(ua) else None
+    out = {"row": "search", "case": case, "model": model, "index": index,
+           "max_step_factor": factor,
+           "omega_min": a.omega, "omega_min_refined": b.omega,
+           "edge_kind": a.edge.kind if a.edge else "",
+           "edge_kind_refined": b.edge.kind if b.edge else "",
+           "n_bands": a.n_bands, "n_bands_refined": b.n_bands,
+           "bands": a.bands_text(), "bands_refined": b.bands_text(),
+           "n_unresolved": len(ua), "n_unresolved_refined": len(ub),
+           "max_ratio": float(worst.resolution) if worst is not None else 0.0,
+           "worst_low": float(worst.omega) if worst is not None else float("nan"),
+           "worst_high": float(worst.omega_from) if worst is not None else float("nan"),
+           "solves": len(a.branch), "solves_refined": len(b.branch),
+           "refine_solves": int((b.branch.route == "refine").sum())}
+    if with_steps:
+        out["steps"] = _steps(a, case, model, False) + _steps(b, case, model, True)
+    return out
+
+
+def sampling_study(cohort, recompute=False, quick=False, executor=None):
+    """Does the walk's sampling hide anything? Each search run as the book runs it and with
+    ``refine=True`` (steps coarser than the branch's curves halved down to step / 8).
+
+    ``cohort``: the random cohort's table (:func:`frontal.book.studies.random_study`),
+    whose final parameter sets (hip width above the threshold) are searched again for
+    both fixed models; plus :data:`SAMPLING_CASES` at the benchmark. Rows with
+    ``row == "search"``: omega_s,min, edge kinds and bands of both runs, the number
+    of steps coarser than the curves (resolution ratio above 1) and the largest ratio;
+    rows with ``row == "step"``: every step's ratio for the benchmark cases.
+    """
+    from .studies import _cached
+    from ..analysis.sweeps import map_points
+    from ..dynamics.params import ModelParams
+
+    fields = list(ModelParams.__dataclass_fields__)
+    items = [(c, m, f, -1, dict(BENCHMARK.__dict__), True) for c, m, f in SAMPLING_CASES]
+    rows = cohort.drop_duplicates(["index", "model"]) if len(cohort) else cohort
+    items += [("cohort (seed 1)", str(r.model), 1, int(r["index"]),
+               {k: (r[k] if isinstance(r[k], str) else float(r[k])) for k in fields}, False)
+              for _, r in rows.iterrows()]
+
+    def compute():
+        res = map_points(_sampling_point, items, executor=executor, progress=False,
+                         key=lambda it: (it[0], it[1], it[3]))
+        steps = [s for lst in res.pop("steps").dropna() for s in lst] if "steps" in res else []
+        res = res.drop(columns=[c for c in ("ok", "time_s", "error") if c in res])
+        return pd.concat([res, pd.DataFrame(steps)], ignore_index=True)
+
+    p = {"params": BENCHMARK, "cases": [list(c) for c in SAMPLING_CASES],
+         "cohort": [[int(r["index"]), str(r.model)] + [r[k] if isinstance(r[k], str) else float(r[k])
+                                                    for k in fields]
+                    for _, r in rows.iterrows()]}
+    return _cached("sampling", p, compute, recompute, quick)
