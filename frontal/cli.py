@@ -110,7 +110,12 @@ def _min_summary(p, model, r):
         lines.append(f"upper edge of band     {up}")
         if r.n_bands > 1:
             lines.append(f"stable bands           {r.bands_text()}")
-    else:
+    u = r.unresolved
+    if len(u):
+        w = u.loc[u.resolution.idxmax()]
+        lines.append(f"coarse steps           {len(u)} coarser than the branch's curves (worst "
+                     f"[{w.omega:.3f}, {w.omega_from:.3f}] rad/s); --refine samples them finer")
+    if not r.found:
         lines.append(f"no stable cycle found: {r.reason}")
         lines.append(f"omega_n + omega_p      {pred:.3f} rad/s (paper eq. 5)")
     return "\n".join(lines)
@@ -122,12 +127,14 @@ def cmd_min_frequency(a):
 
     p = _params(a)
     model = canonical_name(a.model)
-    r = min_stride_frequency(p, model, control=_control(a), resolution=a.resolution)
+    r = min_stride_frequency(p, model, control=_control(a), resolution=a.resolution,
+                             refine=a.refine)
     if a.json:
         from .analysis import predict
 
         d = _clean(r.to_dict())
         d["prediction"] = predict.min_stride_frequency(p)
+        d["coarse_steps"] = [_clean(x) for x in r.unresolved.to_dict("records")]
         print(json.dumps(d, indent=2))
     else:
         print(_min_summary(p, model, r))
@@ -158,6 +165,9 @@ def build_parser():
     mf = sub.add_parser("min-frequency", help="minimum stride frequency for stability")
     _add_params(mf)
     mf.add_argument("--resolution", type=float, default=0.01, help="rad/s, 0.01")
+    mf.add_argument("--refine", action="store_true",
+                    help="halve the continuation steps that are coarser than the branch's "
+                         "multiplier and margin curves (slower)")
     d = sub.add_parser("design", help="stable band and margins for all three models")
     _add_params(d, models=False)
     d.add_argument("--models", default="all",

@@ -29,6 +29,15 @@ def test_min_frequency_summary_shows_prediction():
     assert "omega_n + omega_p" in r.stdout and "14.432" in r.stdout
 
 
+def test_min_frequency_reports_coarse_steps_and_refines_them():
+    r = run("min-frequency", "--model", "fixed-hip", *BASE)
+    assert r.returncode == 0, r.stderr
+    assert "coarser than the branch's curves" in r.stdout
+    d = json.loads(run("min-frequency", "--model", "fixed-hip", *BASE, "--refine", "--json").stdout)
+    assert d["coarse_steps"] == []
+    assert abs(d["omega_min"] - 15.45) < 0.02
+
+
 @pytest.mark.parametrize("args,word", [
     (["orbit", "--model", "fixed-hip", "--mass", "-80", "--stiffness", "10000",
       "--leg-length", "0.9", "--hip-width", "0.45", "--omega", "20"], "mass"),

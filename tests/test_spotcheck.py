@@ -273,6 +273,31 @@ def _edge_tolerance(key):
     return len(rows)
 
 
+def _sampling(key):
+    """A benchmark search and a cohort search, as run and refined, searched again (chapter 14)."""
+    from frontal.book.studies_edges import _sampling_point
+
+    df, meta = _table(key)
+    prm = meta["parameters"]
+    fields = list(ModelParams.__dataclass_fields__)
+    srch = df[df.row == "search"]
+    picks = [srch[(srch.case == "benchmark") & (srch.model == "fixed_hip")].iloc[0]]
+    coh = srch[srch.case.str.startswith("cohort")]
+    if len(coh):
+        picks.append(coh.iloc[len(coh) // 2])
+    cohort = {(int(c[0]), c[1]): dict(zip(fields, c[2:])) for c in prm["cohort"]}
+    for row in picks:
+        p = (dict(BENCHMARK.__dict__) if row["index"] < 0
+             else cohort[(int(row["index"]), row.model)])
+        ours = _sampling_point((row.case, row.model, int(row.max_step_factor), int(row["index"]),
+                                p, False))
+        _same_edge(ours["omega_min"], float(row.omega_min), 0.01)
+        _same_edge(ours["omega_min_refined"], float(row.omega_min_refined), 0.01)
+        assert (ours["n_bands"], ours["n_bands_refined"]) == (row.n_bands, row.n_bands_refined)
+        assert ours["n_unresolved"] > 0 if row.n_unresolved > 0 else ours["n_unresolved"] == 0
+    return len(picks)
+
+
 CHECKS = {
     **{k: _sweep_rows for k in ("mass_sweep", "inertia_sweep", "stiffness_sweep",
                                 "leg_length_sweep", "hip_width_sweep", "random_models_seed1",
@@ -288,6 +313,7 @@ CHECKS = {
     "linear_cohort_seed1": _linear_edges, "linear_scaling": _linear_edges,
     "why_gains": _why_gains, "edge_margins": _edge_margins, "why_inverse": _why_inverse,
     "liftoff_tangency": _liftoff_tangency, "edge_tolerance": _edge_tolerance,
+    "sampling": _sampling,
 }
 
 COMMITTED = sorted(p.stem for p in Path(DATA_DIR).glob("*.json") if not p.stem.endswith(".quick"))

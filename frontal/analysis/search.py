@@ -15,7 +15,11 @@ The branch's end is named by what ends it: the event margin that vanishes
 failed, a solver failure. Stability edges are located between two orbits that
 exist, where the largest multiplier interpolated through the orbits around
 them crosses 1 (about three solves per edge; bisection when that stalls), and
-named by the multiplier that crossed (flip, fold, torus).
+named by the multiplier that crossed (flip, fold, torus). Each step of the
+sampled branch has a resolution ratio (how well the orbits at its ends are
+predicted from the orbits beyond, against the bump that would hide a band
+there); steps above 1 are reported (``unresolved``), and ``refine=True``
+halves them before the edges are located.
 
 omega_s,min is the lower edge of the lowest stable band on the followed branch
 (``rule="lowest"``); ``rule="first"`` keeps the earlier baseline, the lower

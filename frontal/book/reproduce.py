@@ -297,6 +297,7 @@ STUDIES = [
     ("frontal.book.studies_edges", "edge_margin_study", {}),
     ("frontal.book.studies_edges", "liftoff_tangency_study", {}),
     ("frontal.book.studies_edges", "tolerance_study", {}),
+    ("frontal.book.studies_edges", "sampling_study", {}),
     ("frontal.book.studies_why", "far_gain_study", {}),
     ("frontal.book.studies_why", "inverse_study", {}),
     ("frontal.book.studies_linear", "branch_study", {}),

@@ -364,6 +364,11 @@ def _sampling_point(item) -> dict:
     b = min_stride_frequency(params, model, refine=True, **kw)
     ua, ub = a.unresolved, b.unresolved
     worst = ua.loc[ua.resolution.idxmax()] if len(ua) else None
+    near = float("nan")  # from the worst step to the nearest edge or branch end, in steps
+    if worst is not None and a.special_points:
+        step = default_omega_max(params) / 60
+        lo, hi = float(worst.omega), float(worst.omega_from)
+        near = min(max(0.0, lo - e.omega, e.omega - hi) for e in a.special_points) / step
     out = {"row": "search", "case": case, "model": model, "index": index,
            "max_step_factor": factor,
            "omega_min": a.omega, "omega_min_refined": b.omega,
@@ -375,6 +380,7 @@ def _sampling_point(item) -> dict:
            "max_ratio": float(worst.resolution) if worst is not None else 0.0,
            "worst_low": float(worst.omega) if worst is not None else float("nan"),
            "worst_high": float(worst.omega_from) if worst is not None else float("nan"),
+           "worst_to_special_steps": near,
            "solves": len(a.branch), "solves_refined": len(b.branch),
            "refine_solves": int((b.branch.route == "refine").sum())}
     if with_steps:
@@ -382,13 +388,13 @@ def _sampling_point(item) -> dict:
     return out
 
 
-def sampling_study(cohort, recompute=False, quick=False, executor=None):
+def sampling_study(cohort=None, recompute=False, quick=False, executor=None):
     """Does the walk's sampling hide anything? Each search run as the book runs it and with
     ``refine=True`` (steps coarser than the branch's curves halved down to step / 8).
 
-    ``cohort``: the random cohort's table (:func:`frontal.book.studies.random_study`),
-    whose final parameter sets (hip width above the threshold) are searched again for
-    both fixed models; plus :data:`SAMPLING_CASES` at the benchmark. Rows with
+    ``cohort``: the random cohort's table (:func:`frontal.book.studies.random_study`,
+    by default its cache: 50 models, seed 1, or 6 quick), whose final parameter sets
+    (hip width above the threshold) are searched again for both fixed models; plus :data:`SAMPLING_CASES` at the benchmark. Rows with
     ``row == "search"``: omega_s,min, edge kinds and bands of both runs, the number
     of steps coarser than the curves (resolution ratio above 1) and the largest ratio;
     rows with ``row == "step"``: every step's ratio for the benchmark cases.
@@ -397,6 +403,10 @@ def sampling_study(cohort, recompute=False, quick=False, executor=None):
     from ..analysis.sweeps import map_points
     from ..dynamics.params import ModelParams
 
+    if cohort is None:
+        from .studies import random_study
+
+        cohort = random_study(n_models=6 if quick else 50, seed=1, quick=quick).frame
     fields = list(ModelParams.__dataclass_fields__)
     items = [(c, m, f, -1, dict(BENCHMARK.__dict__), True) for c, m, f in SAMPLING_CASES]
     rows = cohort.drop_duplicates(["index", "model"]) if len(cohort) else cohort
