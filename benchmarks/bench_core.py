@@ -89,20 +89,25 @@ def fmt_t(t):
 
 
 def count_orbit_solves(fn):
-    """Run ``fn()`` counting calls of ``periodic_orbit`` made by :mod:`frontal.analysis.search`."""
+    """Run ``fn()`` counting the orbit solves made by :mod:`frontal.analysis.search` (its calls
+    of ``shoot`` on a built map context, and of ``periodic_orbit`` for custom orbit routes)."""
     calls = []
-    real = _search.periodic_orbit
+    real = {name: getattr(_search, name) for name in ("shoot", "periodic_orbit")}
 
-    def counting(*a, **k):
-        r = real(*a, **k)
-        calls.append(r.nmaps)
-        return r
+    def counting(real_fn):
+        def wrapped(*a, **k):
+            r = real_fn(*a, **k)
+            calls.append(r.nmaps)
+            return r
+        return wrapped
 
-    _search.periodic_orbit = counting
+    for name, f in real.items():
+        setattr(_search, name, counting(f))
     try:
         out = fn()
     finally:
-        _search.periodic_orbit = real
+        for name, f in real.items():
+            setattr(_search, name, f)
     return out, calls
 
 

@@ -16,9 +16,10 @@ Targets (one core, BENCHMARK parameters):
    at a time and on how many cores). The run times the caches recorded
    (``runtime_s`` in ``data/*.json``) are summarised for information.
 
-An opt-in variant is printed for information: the search with
+Two opt-in variants are printed for information: the search with
 ``max_step = 4 step`` (steps grow where the largest multiplier is far from 1;
-it can miss a band narrower than the step).
+it can miss a band narrower than the step) and with ``refine=True`` (the steps
+coarser than the branch's curves are halved).
 
 Each measured value is printed with the limit, met/not, the ratio to the
 earlier figures (:data:`PREVIOUS`) and, where it applies,
@@ -92,6 +93,15 @@ def adaptive_row(model, repeat, default):
             f"{res.nmaps} maps, {n} solves, omega_min {res.omega:.4f}; {same}"]
 
 
+def refine_row(model, repeat, default):
+    """The search with refine=True (steps coarser than the curves halved), against the default."""
+    t, res, n = search_cost(model, repeat, refine=True)
+    return [f"{model} search, refine=True (info)", fmt_t(t), "-", "-", "-", "-",
+            f"{res.nmaps} maps, {n} solves, omega_min {res.omega:.4f}, {res.n_bands} band(s) "
+            f"(default {default.n_bands}); coarse steps {len(default.unresolved)} -> "
+            f"{len(res.unresolved)}"]
+
+
 def recompute_record():
     """Serial sum of the caches' recorded run times (s), the longest, and their provenance."""
     rows = []
@@ -155,6 +165,8 @@ def main(argv=None):
                  f"{ex_map_ref / ex_map:.0f}x faster (measured)", "one map on the 20 rad/s cycle"])
     rows.append(adaptive_row("fixed_hip", args.repeat, fh_res))
     rows.append(adaptive_row("extended", 3, ex_res))
+    rows.append(refine_row("fixed_hip", args.repeat, fh_res))
+    rows.append(refine_row("extended", 3, ex_res))
     # recompute: the wall time of the last full `reproduce --recompute`
     whole = run_times(ALL_CHAPTERS).get("recompute")
     if whole:
