@@ -359,7 +359,9 @@ def test_swing_pd_in_double_support_is_an_option():
 def test_summary_lists_every_special_point(hip_edge):
     text = hip_edge.summary()
     assert text.count("flip") >= 2 and "grazing" in text
-    assert len(text.splitlines()) == len(hip_edge.special_points) + 3
+    coarse = 1 if len(hip_edge.unresolved) else 0  # a line for the coarse steps, if any
+    assert len(text.splitlines()) == len(hip_edge.special_points) + 3 + coarse
+    assert ("coarser than the branch's curves" in text) == bool(coarse)
 
 
 def test_extended_branch_end_is_named_by_a_margin():
