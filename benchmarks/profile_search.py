@@ -26,7 +26,6 @@ import time
 import single_core  # noqa: E402,F401  (first: one thread before numpy loads)
 
 from frontal import BENCHMARK  # noqa: E402
-from frontal.analysis import search as _search  # noqa: E402
 from frontal.analysis.search import min_stride_frequency  # noqa: E402
 
 
@@ -74,21 +73,11 @@ def profile(model, top):
     min_stride_frequency(BENCHMARK, model)  # warm: numba, seeds
     # best of three: other jobs on the machine count less
     plain_run = timeit(lambda: min_stride_frequency(BENCHMARK, model), 3)[0]
-    calls = []
-    real = _search.periodic_orbit
-
-    def counting(*a, **k):
-        calls.append(1)
-        return real(*a, **k)
-
-    _search.periodic_orbit = counting
     pr = cProfile.Profile(time.process_time)  # CPU time: other jobs on the machine count less
-    try:
-        pr.enable()
-        res = min_stride_frequency(BENCHMARK, model)
-        pr.disable()
-    finally:
-        _search.periodic_orbit = real
+    pr.enable()
+    res = min_stride_frequency(BENCHMARK, model)
+    pr.disable()
+    calls = res.branch  # one row per orbit solve
     stats = pstats.Stats(pr)
     parts, n = split(stats)
     total = sum(parts.values())
