@@ -333,3 +333,16 @@ def test_last_newton_map_with_the_variational_equations(model, omega):
     assert nmaps == 2
     assert plain.nmaps > nmaps
     assert fast.max_multiplier == pytest.approx(plain.max_multiplier, abs=1e-8)
+
+
+@pytest.mark.parametrize("model,control", [("fixed_hip", None), ("fixed_ankle", {"kp": 150.0}),
+                                           ("extended", None), ("extended", {"kp_ankle": 300.0})])
+def test_map_context_at_another_frequency_is_the_built_one(model, control):
+    """A search packs the parameters once and changes only the period per solve."""
+    a = MapContext.build(BENCHMARK, model, 20.0, control).at(13.7)
+    b = MapContext.build(BENCHMARK, model, 13.7, control)
+    assert np.array_equal(a.p, b.p) and a.omega == b.omega and a.model is b.model
+    x = periodic_orbit(BENCHMARK, model, 13.7, control=control).state
+    assert np.array_equal(a(x)[0], b(x)[0])
+    with pytest.raises(ValueError, match="omega"):
+        b.at(-1.0)

@@ -89,6 +89,15 @@ class MapContext:
         model, omega, p = map_inputs(params, model, omega, control)
         return cls(model=model, params=params, omega=omega, p=p, rtol=rtol, atol=atol)
 
+    def at(self, omega: float) -> "MapContext":
+        """The same map at another stride frequency (a fresh context: only the period, the one
+        packed parameter that depends on omega, changes)."""
+        omega = check_omega(omega)
+        p = self.p.copy()
+        p[P_T] = 2.0 * math.pi / omega
+        return MapContext(model=self.model, params=self.params, omega=omega, p=p,
+                          rtol=self.rtol, atol=self.atol)
+
     @property
     def period(self) -> float:
         return float(self.p[P_T])

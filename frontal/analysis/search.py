@@ -299,6 +299,7 @@ class _Branch:
         self.scales = mg.scales(params)
         self.until_stable = until_stable  # stop walking at the first stable orbit
         self.refine_steps = False  # halve the steps coarser than the curves (refine)
+        self._contexts = {}  # map contexts by (rtol, atol, control), see _call
 
     # ------------------------------------------------------------ solves
     def _call(self, omega, route, **kw):
@@ -308,8 +309,12 @@ class _Branch:
             # the engine's shooting directly: the search validated its inputs once,
             # and every guess is a state of this model's section
             tol = {k: kw.pop(k) for k in ("rtol", "atol") if k in kw}
-            ctx = MapContext.build(self.params, self.model, omega, kw.get("control"), **tol)
-            r = shoot(ctx, self.params, **kw)
+            key = (tol.get("rtol"), tol.get("atol"), repr(kw.get("control")))
+            base = self._contexts.get(key)
+            if base is None:  # validated and packed once; each solve changes the period
+                base = self._contexts[key] = MapContext.build(
+                    self.params, self.model, omega, kw.get("control"), **tol)
+            r = shoot(base.at(omega), self.params, **kw)
         else:
             r = self.orbit(self.params, self.model, omega, **kw)
         self.nmaps += r.nmaps
