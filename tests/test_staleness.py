@@ -157,3 +157,41 @@ def test_fingerprints_are_the_same_in_every_process():
         assert r.returncode == 0, r.stderr
         outs.append(r.stdout)
     assert outs[0] == outs[1] and len(outs[0]) > 100
+
+
+def _package_imports(path: Path) -> set:
+    """Package-relative module paths (``analysis/margins``) that a source file imports."""
+    import ast
+
+    pkg = C.PKG_DIR
+    here = path.relative_to(pkg).with_suffix("").parts[:-1]
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = list(here[:len(here) - (node.level - 1)])
+                mod = base + (node.module.split(".") if node.module else [])
+            elif node.module and node.module.startswith("frontal."):
+                mod = node.module.split(".")[1:]
+            else:
+                continue
+            name = "/".join(mod)
+            for cand in [name] + [f"{name}/{a.name}".strip("/") for a in node.names]:
+                if (pkg / f"{cand}.py").exists():
+                    out.add(cand)
+        elif isinstance(node, ast.Import):
+            out.update("/".join(a.name.split(".")[1:]) for a in node.names
+                       if a.name.startswith("frontal."))
+    return out
+
+
+def test_the_core_fingerprint_covers_everything_the_core_imports():
+    """A module the core imports decides what the core computes: if it were left out of the
+    fingerprint, changing it would leave the caches marked current."""
+    core = {p.relative_to(C.PKG_DIR).with_suffix("").as_posix() for p in C.core_files()}
+    missing = {}
+    for m in sorted(core):
+        for d in _package_imports(C.PKG_DIR / f"{m}.py"):
+            if d not in core:
+                missing.setdefault(d, m)
+    assert missing == {}, f"imported by the core but not hashed: {missing}"

@@ -75,11 +75,15 @@ SCRATCH_DIR = ROOT / "_build" / "data-scratch"
 """Full-size results computed by a run that did not ask for a recompute (untracked)."""
 
 CORE_MODULES = ("dynamics/params", "dynamics/gait", "dynamics/layout", "dynamics/engine",
-                "dynamics/variational", "analysis/orbits", "analysis/search", "dynamics/status",
-                "analysis/predict", "analysis/design", "dynamics/models/*")
+                "dynamics/variational", "dynamics/validation", "analysis/orbits",
+                "analysis/search", "analysis/continuation", "analysis/margins",
+                "dynamics/status", "analysis/predict", "analysis/design", "dynamics/models/*")
 """The numerical core: modules (``dynamics/models/*``: every
 file of ``frontal/dynamics/models``) whose
-source is hashed into every cache's fingerprint."""
+source is hashed into every cache's fingerprint. Every module of the package that
+these import is among them (a test checks it): the search's predictor and edges
+(``continuation``), the event margins that name its edges and ends (``margins``)
+and its default scan and step (``validation``) decide what it computes."""
 
 FORMATS = ("csv", "parquet")
 
@@ -155,7 +159,7 @@ def file_lock(directory, name: str, shared: bool = False, timeout: float = 3600.
 # ---------------------------------------------------------------------------
 # fingerprints
 # ---------------------------------------------------------------------------
-INFRASTRUCTURE = ("frontal.book.cache", "frontal.book.pools", "frontal.dynamics.validation", "frontal.book.reproduce", "frontal.book.claims",
+INFRASTRUCTURE = ("frontal.book.cache", "frontal.book.pools", "frontal.book.reproduce", "frontal.book.claims",
                   "frontal.book.plots", "frontal.cli")
 """Modules that store, check or show results without changing them: left out of the
 study part of a fingerprint."""
