@@ -7,6 +7,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 
 from .dynamics.params import ModelParams
@@ -178,8 +179,23 @@ def build_parser():
     return ap
 
 
+PARENT_ENV = "FRONTAL_PARENT_PID"
+"""Environment variable: a process id. A command started with it ends when that process
+does (a study that runs ``python -m frontal design`` in subprocesses sets it)."""
+
+
+def tie_to_parent() -> None:
+    """End this process when the process named by :data:`PARENT_ENV` ends (if it is set)."""
+    parent = os.environ.get(PARENT_ENV, "").strip()
+    if parent.isdigit():
+        from .analysis.sweeps import _die_with_parent
+
+        _die_with_parent(int(parent))
+
+
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
+    tie_to_parent()
     if argv[:1] == ["reproduce"]:
         from .book.reproduce import main as reproduce_main
 

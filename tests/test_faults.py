@@ -288,3 +288,62 @@ def test_two_processes_writing_one_cache(tmp_path, run):
     assert outs[0][0] == outs[1][0] and sorted(o[1] for o in outs) == ["False", "True"]
     entry, state = C.Cache("shared", directory=tmp_path).inspect({"n": 500})
     assert entry is not None and set(entry.frame.writer) == {outs[0][0]}
+
+
+PARENT = """
+import os, subprocess, sys
+env = {**os.environ, "FRONTAL_PARENT_PID": str(os.getpid())}
+child = "from frontal.cli import tie_to_parent; tie_to_parent(); import time; time.sleep(120)"
+p = subprocess.Popen([sys.executable, "-c", child], env=env)
+open(os.environ["PIDS"], "w").write(str(p.pid))
+p.wait()
+"""
+
+
+def test_killed_parent_takes_its_commands_along(tmp_path):
+    """A command started with FRONTAL_PARENT_PID (as the design study starts ``python -m
+    frontal design``) ends when that process is killed."""
+    from frontal.cli import PARENT_ENV
+
+    assert PARENT_ENV == "FRONTAL_PARENT_PID"  # the name the script below sets
+    script = tmp_path / "parent.py"
+    script.write_text(PARENT)
+    pids = tmp_path / "child.pids"
+    p = subprocess.Popen([sys.executable, str(script)], env=_env(PIDS=pids))
+    t_end = time.monotonic() + 60
+    while not pids.exists() and time.monotonic() < t_end:
+        time.sleep(0.01)
+    time.sleep(1.5)  # the child has imported the package and tied itself to the parent
+    child = int(pids.read_text())
+    assert _alive(child)
+    p.send_signal(signal.SIGKILL)
+    p.wait(timeout=30)
+    t_end = time.monotonic() + 15
+    while _alive(child) and time.monotonic() < t_end:
+        time.sleep(0.1)
+    assert not _alive(child), "the command outlived its parent"
+
+
+def test_commands_tie_themselves_to_the_parent(monkeypatch):
+    import frontal.cli as cli
+
+    calls = []
+    monkeypatch.setattr(cli, "tie_to_parent", lambda: calls.append(1))
+    assert cli.main(["min-frequency", "--mass", "-1", "--stiffness", "1", "--leg-length", "1",
+                     "--hip-width", "0.4"]) == 2
+    assert calls == [1]
+
+
+def test_design_study_hands_its_pid_to_the_commands(monkeypatch):
+    import frontal.book.studies_maps as SM
+    from frontal.cli import PARENT_ENV
+
+    seen = []
+
+    def fake_run(cmd, **kw):
+        seen.append(kw["env"].get(PARENT_ENV))
+        return subprocess.CompletedProcess(cmd, 0, stdout="[]", stderr="")
+
+    monkeypatch.setattr(SM.subprocess, "run", fake_run)
+    SM._run_design({"a": ({"mass": 80.0}, "x"), "b": ({"mass": 90.0}, "y")}, "fixed-hip")
+    assert seen == [str(os.getpid())] * 2

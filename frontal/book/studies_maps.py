@@ -81,10 +81,14 @@ def _run_design(sets, models) -> pd.DataFrame:
     import os
     from concurrent.futures import ThreadPoolExecutor
 
+    from ..cli import PARENT_ENV
+
+    env = {**os.environ, PARENT_ENV: str(os.getpid())}  # they end if this process is killed
+
     def run(item):
         name, (params, source) = item
         out = subprocess.run(design_command(params, models), capture_output=True, text=True,
-                             check=True, timeout=1800)
+                             check=True, timeout=1800, env=env)
         return [{"set": name, **params, **r, "source": source} for r in json.loads(out.stdout)]
 
     with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
