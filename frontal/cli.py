@@ -179,23 +179,11 @@ def build_parser():
     return ap
 
 
-PARENT_ENV = "FRONTAL_PARENT_PID"
-"""Environment variable: a process id. A command started with it ends when that process
-does (a study that runs ``python -m frontal design`` in subprocesses sets it)."""
-
-
-def tie_to_parent() -> None:
-    """End this process when the process named by :data:`PARENT_ENV` ends (if it is set)."""
-    parent = os.environ.get(PARENT_ENV, "").strip()
-    if parent.isdigit():
-        from .analysis.sweeps import _die_with_parent
-
-        _die_with_parent(int(parent))
-
-
 def main(argv=None) -> int:
+    from .analysis.sweeps import tie_to_parent
+
     argv = sys.argv[1:] if argv is None else list(argv)
-    tie_to_parent()
+    tie_to_parent()  # a command a study starts ends with the study
     if argv[:1] == ["reproduce"]:
         from .book.reproduce import main as reproduce_main
 

@@ -293,7 +293,8 @@ def test_two_processes_writing_one_cache(tmp_path, run):
 PARENT = """
 import os, subprocess, sys
 env = {**os.environ, "FRONTAL_PARENT_PID": str(os.getpid())}
-child = "from frontal.cli import tie_to_parent; tie_to_parent(); import time; time.sleep(120)"
+child = ("from frontal.analysis.sweeps import tie_to_parent; tie_to_parent(); "
+         "import time; time.sleep(120)")
 p = subprocess.Popen([sys.executable, "-c", child], env=env)
 open(os.environ["PIDS"], "w").write(str(p.pid))
 p.wait()
@@ -303,7 +304,7 @@ p.wait()
 def test_killed_parent_takes_its_commands_along(tmp_path):
     """A command started with FRONTAL_PARENT_PID (as the design study starts ``python -m
     frontal design``) ends when that process is killed."""
-    from frontal.cli import PARENT_ENV
+    from frontal.analysis.sweeps import PARENT_ENV
 
     assert PARENT_ENV == "FRONTAL_PARENT_PID"  # the name the script below sets
     script = tmp_path / "parent.py"
@@ -325,10 +326,11 @@ def test_killed_parent_takes_its_commands_along(tmp_path):
 
 
 def test_commands_tie_themselves_to_the_parent(monkeypatch):
+    import frontal.analysis.sweeps as sweeps
     import frontal.cli as cli
 
     calls = []
-    monkeypatch.setattr(cli, "tie_to_parent", lambda: calls.append(1))
+    monkeypatch.setattr(sweeps, "tie_to_parent", lambda: calls.append(1))
     assert cli.main(["min-frequency", "--mass", "-1", "--stiffness", "1", "--leg-length", "1",
                      "--hip-width", "0.4"]) == 2
     assert calls == [1]
@@ -336,7 +338,7 @@ def test_commands_tie_themselves_to_the_parent(monkeypatch):
 
 def test_design_study_hands_its_pid_to_the_commands(monkeypatch):
     import frontal.book.studies_maps as SM
-    from frontal.cli import PARENT_ENV
+    from frontal.analysis.sweeps import PARENT_ENV
 
     seen = []
 

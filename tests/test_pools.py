@@ -34,8 +34,8 @@ def test_a_shared_pool_gives_the_results_of_fresh_pools():
     with pools.shared(active=True):
         first = _sweeps()
         again = _sweeps()
-        assert sw.process_pool is not pools._ORIGINAL["process_pool"]
-    assert sw.process_pool.__module__ == "frontal.analysis.sweeps"  # restored
+        assert sw._POOL_PROVIDER[-1] is pools.provide
+    assert pools.provide not in sw._POOL_PROVIDER  # removed at the block's end
     assert pools.STATS["requested"] - before["requested"] == 4
     assert pools.STATS["started"] - before["started"] == 1
     for f, s, t in zip(fresh, first, again):
@@ -51,12 +51,15 @@ def test_a_shared_pool_gives_the_results_of_fresh_pools():
 def test_shared_is_off_unless_asked(monkeypatch):
     monkeypatch.delenv(pools.ENV, raising=False)
     with pools.shared():
-        assert sw.process_pool.__module__ == "frontal.analysis.sweeps"
+        assert pools.provide not in sw._POOL_PROVIDER
     monkeypatch.setenv(pools.ENV, "1")
     assert pools.enabled()
     with pools.shared():
-        assert sw.process_pool is pools._process_pool
-    assert sw.process_pool.__module__ == "frontal.analysis.sweeps"
+        assert sw._POOL_PROVIDER[-1] is pools.provide
+        with pools.shared():  # re-entrant
+            assert sw._POOL_PROVIDER[-1] is pools.provide
+        assert sw._POOL_PROVIDER[-1] is pools.provide
+    assert pools.provide not in sw._POOL_PROVIDER
     pools.close()
 
 
@@ -74,10 +77,10 @@ def test_cached_computes_under_the_shared_pool(tmp_path, monkeypatch):
     seen = []
 
     def compute():
-        seen.append(sw.process_pool is pools._process_pool)
+        seen.append(bool(sw._POOL_PROVIDER) and sw._POOL_PROVIDER[-1] is pools.provide)
         return sw.map_points(_square, range(4), progress=False).drop(columns=["time_s", "pid"])
 
     e = C.cached("shared_pool_toy", {"n": 4}, compute, directory=tmp_path)
     assert seen == [True] and e.frame.y.tolist() == [0, 1, 4, 9]
-    assert sw.process_pool.__module__ == "frontal.analysis.sweeps"
+    assert pools.provide not in sw._POOL_PROVIDER
     pools.close()

@@ -231,8 +231,39 @@ def warm_engines(models=ENGINE_MODELS) -> None:
             pass
 
 
-def process_pool(max_workers=None, warm=ENGINE_MODELS) -> cf.ProcessPoolExecutor:
-    """A process pool whose workers end when this process ends (even on SIGKILL).
+PARENT_ENV = "FRONTAL_PARENT_PID"
+"""Environment variable: a process id. A ``python -m frontal`` command started with it ends
+when that process does (the design study runs its commands so)."""
+
+
+def tie_to_parent() -> None:
+    """End this process when the process named by :data:`PARENT_ENV` ends (if it is set)."""
+    parent = os.environ.get(PARENT_ENV, "").strip()
+    if parent.isdigit():
+        _die_with_parent(int(parent))
+
+
+_POOL_PROVIDER = []
+"""The active :func:`pool_provider` (innermost last)."""
+
+
+@contextlib.contextmanager
+def pool_provider(provider):
+    """Within this block, :func:`process_pool` returns ``provider(max_workers, warm)``.
+
+    For a caller that keeps one pool for many sweeps (:mod:`frontal.book.pools`):
+    the provider may hand out a view of a long-lived pool whose ``shutdown`` leaves
+    it running. Blocks nest; the innermost provider is used.
+    """
+    _POOL_PROVIDER.append(provider)
+    try:
+        yield
+    finally:
+        _POOL_PROVIDER.remove(provider)
+
+
+def new_process_pool(max_workers=None, warm=ENGINE_MODELS) -> cf.ProcessPoolExecutor:
+    """A fresh process pool whose workers end when this process ends (even on SIGKILL).
 
     ``warm``: models whose engines are loaded here first, so the forked
     workers inherit them (:func:`warm_engines`); ``()`` for none.
@@ -240,6 +271,14 @@ def process_pool(max_workers=None, warm=ENGINE_MODELS) -> cf.ProcessPoolExecutor
     warm_engines(warm)
     return cf.ProcessPoolExecutor(max_workers=max_workers or os.cpu_count() or 1,
                                   initializer=_die_with_parent, initargs=(os.getpid(),))
+
+
+def process_pool(max_workers=None, warm=ENGINE_MODELS) -> cf.Executor:
+    """The pool a sweep given no executor runs on: a fresh one (:func:`new_process_pool`),
+    or what the active :func:`pool_provider` hands out. The sweep shuts it down at its end."""
+    if _POOL_PROVIDER:
+        return _POOL_PROVIDER[-1](max_workers, warm)
+    return new_process_pool(max_workers, warm)
 
 
 def _n_workers(executor) -> int:
@@ -528,4 +567,5 @@ def sweep(params_list, model="fixed_hip", executor=None, progress=True, checkpoi
 
 
 __all__ = ["map_points", "sweep", "min_frequency_row", "SerialExecutor", "load_checkpoint",
-           "atomic_write_pickle", "process_pool", "warm_engines"]
+           "atomic_write_pickle", "process_pool", "new_process_pool", "pool_provider",
+           "warm_engines"]

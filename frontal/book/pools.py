@@ -7,9 +7,10 @@ many pools, and every fresh worker pays again for what the first tasks of a
 process load (compiled code, imports, pages touched after the fork).
 
 :func:`shared` is a context manager that, while it is active, hands those
-sweeps one pool kept for the whole process instead: each sweep still calls
-``process_pool``, which then warms the engines as before and returns a view of
-the shared pool whose ``shutdown`` leaves it running. The pool is started at
+sweeps one pool kept for the whole process instead: it installs a
+:func:`frontal.analysis.sweeps.pool_provider`, so each sweep's ``process_pool``
+warms the engines as before and returns a view of the shared pool whose
+``shutdown`` leaves it running. The pool is started at
 the first sweep, replaced if it breaks (a lost worker), and ended when the
 process exits. Which items a worker computes never changes a row (a row
 depends only on its item), so the results are the same as with fresh pools.
@@ -68,8 +69,7 @@ def pool(max_workers=None) -> cf.ProcessPoolExecutor:
                 or getattr(_POOL, "_shutdown_thread", False):
             if _POOL is not None:
                 _POOL.shutdown(wait=False, cancel_futures=True)
-            _POOL = _ORIGINAL.get("process_pool", sweeps.process_pool)(
-                max_workers=_workers(max_workers), warm=())
+            _POOL = sweeps.new_process_pool(max_workers=_workers(max_workers), warm=())
             STATS["started"] += 1
         return _POOL
 
@@ -85,12 +85,9 @@ def close() -> None:
 
 atexit.register(close)
 
-_ORIGINAL: dict = {}
-_DEPTH = [0]
 
-
-def _process_pool(max_workers=None, warm=None):
-    """Stands in for :func:`frontal.analysis.sweeps.process_pool` inside :func:`shared`."""
+def provide(max_workers=None, warm=None):
+    """The pool provider that :func:`shared` installs: a view of the shared pool."""
     from ..analysis import sweeps
 
     STATS["requested"] += 1
@@ -98,7 +95,7 @@ def _process_pool(max_workers=None, warm=None):
     p = pool()
     if _workers(max_workers) != p._max_workers:  # another size: a pool of its own, as before
         STATS["started"] += 1
-        return _ORIGINAL["process_pool"](max_workers=max_workers, warm=())
+        return sweeps.new_process_pool(max_workers=max_workers, warm=())
     return _View(p)
 
 
@@ -114,15 +111,5 @@ def shared(active: bool | None = None):
         return
     from ..analysis import sweeps
 
-    with _LOCK:
-        if _DEPTH[0] == 0:
-            _ORIGINAL["process_pool"] = sweeps.process_pool
-            sweeps.process_pool = _process_pool
-        _DEPTH[0] += 1
-    try:
+    with sweeps.pool_provider(provide):
         yield
-    finally:
-        with _LOCK:
-            _DEPTH[0] -= 1
-            if _DEPTH[0] == 0:
-                sweeps.process_pool = _ORIGINAL.pop("process_pool")

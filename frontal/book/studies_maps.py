@@ -81,7 +81,7 @@ def _run_design(sets, models) -> pd.DataFrame:
     import os
     from concurrent.futures import ThreadPoolExecutor
 
-    from ..cli import PARENT_ENV
+    from ..analysis.sweeps import PARENT_ENV
 
     env = {**os.environ, PARENT_ENV: str(os.getpid())}  # they end if this process is killed
 
