@@ -127,10 +127,8 @@ class MapContext:
 
     def with_jacobian(self, x, record=False):
         """``(P(x), status, DP(x) or None, flow or None)`` from one run with the variational
-        equations (``None`` when the model has none): what :meth:`__call__` returns, and
-        the Jacobian (and the recorded run) with it."""
-        if self.model.integrate_variational is None:
-            return None
+        equations (the model must have them): what :meth:`__call__` returns, and the
+        Jacobian (and the recorded run) with it."""
         s0 = self.section_status(x)
         if s0:
             self.nmaps += 1
@@ -571,21 +569,16 @@ def newton(P, x0, tol=None, max_iter=40, J0=None, jac=None, exact=None, rate=Non
         slow = rest > 0.2 * res
         if Jt is not None:
             # the map at xt came with its Jacobian: the orbit's, if xt converged,
-            # else the next chord matrix
-            J, exact_at, fresh, slow = Jt, (Jt, extra), True, False
-            x, fx, r, res = xt, ft, rt, rest
-            hist.append(res)
-            if res <= 0.5 * ref_res:
-                ref_res, ref_it, ref_trials = res, it, n_trials
-            was_slow = False
-            continue
-        exact_at = None
-        # Broyden's rank-one update of the chord matrix along the step taken
-        # (no map evaluations; turns the chord's linear rate superlinear)
-        sx = xt - x
-        ss = float(sx @ sx)
-        if ss > 0.0:
-            J = J + np.outer((ft - fx) - J @ sx, sx) / ss
+            # else the next (fresh) chord matrix
+            J, exact_at, slow = Jt, (Jt, extra), False
+        else:
+            exact_at = None
+            # Broyden's rank-one update of the chord matrix along the step taken
+            # (no map evaluations; turns the chord's linear rate superlinear)
+            sx = xt - x
+            ss = float(sx @ sx)
+            if ss > 0.0:
+                J = J + np.outer((ft - fx) - J @ sx, sx) / ss
         x, fx, r, res = xt, ft, rt, rest
         hist.append(res)
         if res <= 0.5 * ref_res:
@@ -595,7 +588,7 @@ def newton(P, x0, tol=None, max_iter=40, J0=None, jac=None, exact=None, rate=Non
         if slow and not fresh and not (floor and not was_slow):
             J = None
         else:
-            fresh = False
+            fresh = Jt is not None
         was_slow = slow
     status = st.OK if (res <= tol or stagnated) else st.NO_CONVERGENCE
     return NewtonOutcome(x, res, status, it, J, hist, trials, tol, exact_at)

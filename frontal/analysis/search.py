@@ -27,6 +27,7 @@ edge of the first band met on the way down. Both are reported.
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -128,24 +129,33 @@ class MinFrequencyResult:
     def n_bands(self) -> int:
         return len(self.bands)
 
+    @functools.cached_property
+    def steps(self) -> pd.DataFrame:
+        """Every step of the sampled branch, top down: ``omega_from`` (the accepted orbit
+        above), ``omega``, its ``resolution`` ratio (:func:`branch_resolution`) and whether
+        the orbit at ``omega`` is ``stable``; steps without a ratio are left out."""
+        b = self.branch
+        if not len(b):
+            return pd.DataFrame(columns=["omega_from", "omega", "resolution", "stable"])
+        q = branch_resolution(b)
+        acc = b[b.accepted & b.status.eq(st.OK)].sort_values("omega", ascending=False)
+        out = pd.DataFrame({"omega_from": acc.omega.shift(1), "omega": acc.omega,
+                            "resolution": q[acc.index], "stable": acc.stable})
+        return out[out.resolution.notna()].reset_index(drop=True)
+
     @property
     def unresolved(self) -> pd.DataFrame:
         """The steps of the sampled branch that are coarser than its curves.
 
         One row per accepted orbit whose step from the accepted orbit above it
-        has a resolution ratio above 1 (:func:`branch_resolution`):
-        ``omega_from``, ``omega`` and ``resolution``. Between those two orbits
-        a band or an event narrower than the step may hide; ``refine=True``
-        (or a smaller ``step``) samples them finer.
+        has a resolution ratio above 1 (:attr:`steps`): ``omega_from``, ``omega``
+        and ``resolution``. Between those two orbits a band or an event narrower
+        than the step may hide; ``refine=True`` (or a smaller ``step``) samples
+        them finer.
         """
-        b = self.branch
-        if not len(b):
-            return pd.DataFrame(columns=["omega_from", "omega", "resolution"])
-        q = branch_resolution(b)
-        acc = b[b.accepted & b.status.eq(st.OK)].sort_values("omega", ascending=False)
-        out = pd.DataFrame({"omega_from": acc.omega.shift(1), "omega": acc.omega,
-                            "resolution": q[acc.index]})
-        return out[out.resolution > 1.0].reset_index(drop=True)
+        s = self.steps
+        return s.loc[s.resolution > 1.0, ["omega_from", "omega", "resolution"]] \
+            .reset_index(drop=True)
 
     def bands_text(self) -> str:
         """``[low, high] (lower kind / upper kind); ...`` in rad/s, top down."""
@@ -299,7 +309,7 @@ class _Branch:
         self.scales = mg.scales(params)
         self.until_stable = until_stable  # stop walking at the first stable orbit
         self.refine_steps = False  # halve the steps coarser than the curves (refine)
-        self._contexts = {}  # map contexts by (rtol, atol, control), see _call
+        self._context = None  # the search's map context (its tolerances and control), see _call
 
     # ------------------------------------------------------------ solves
     def _call(self, omega, route, **kw):
@@ -309,12 +319,10 @@ class _Branch:
             # the engine's shooting directly: the search validated its inputs once,
             # and every guess is a state of this model's section
             tol = {k: kw.pop(k) for k in ("rtol", "atol") if k in kw}
-            key = (tol.get("rtol"), tol.get("atol"), repr(kw.get("control")))
-            base = self._contexts.get(key)
-            if base is None:  # validated and packed once; each solve changes the period
-                base = self._contexts[key] = MapContext.build(
-                    self.params, self.model, omega, kw.get("control"), **tol)
-            r = shoot(base.at(omega), self.params, **kw)
+            if self._context is None:  # validated and packed once; each solve changes the period
+                self._context = MapContext.build(self.params, self.model, omega,
+                                                 kw.get("control"), **tol)
+            r = shoot(self._context.at(omega), self.params, **kw)
         else:
             r = self.orbit(self.params, self.model, omega, **kw)
         self.nmaps += r.nmaps

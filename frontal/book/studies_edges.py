@@ -341,15 +341,10 @@ SAMPLING_CASES = (("benchmark", "fixed_hip", 1), ("benchmark", "fixed_ankle", 1)
 
 def _steps(r, case, model, refined):
     """The resolution ratio of every step of a search's sampled branch (rows for the figure)."""
-    from ..analysis.search import branch_resolution
-
-    b = r.branch
-    q = branch_resolution(b)
-    acc = b[b.accepted & q.notna()].sort_values("omega", ascending=False)
-    above = b[b.accepted & b.status.eq(0)].sort_values("omega", ascending=False).omega.shift(1)
     return [{"row": "step", "case": case, "model": model, "refined": refined,
-             "omega": float(o), "omega_from": float(above[i]), "resolution": float(q[i]),
-             "stable": bool(s)} for i, o, s in zip(acc.index, acc.omega, acc.stable)]
+             "omega": float(x.omega), "omega_from": float(x.omega_from),
+             "resolution": float(x.resolution), "stable": bool(x.stable)}
+            for x in r.steps.itertuples()]
 
 
 def _sampling_point(item) -> dict:
