@@ -95,3 +95,26 @@ def test_parquet_round_trip(tmp_path):
     e = C.cached("p", {"a": 1}, lambda: _frame(2.0), directory=tmp_path, fmt="parquet")
     assert C.cached("p", {"a": 1}, lambda: _frame(), directory=tmp_path, fmt="parquet").hit
     assert e.frame.omega.tolist() == [2.0, 4.0]
+
+
+@pytest.mark.parametrize("fmt", ["csv", "parquet"])
+def test_row_times_stay_out_of_the_table(tmp_path, fmt):
+    """Two runs with the same results and different wall times write the same table;
+    the record keeps each run's total and maximum row time."""
+    def run(times):
+        def f():
+            return _frame().assign(time_s=times, seconds=[t / 2 for t in times])
+        return f
+
+    a = C.cached("t", {"n": 2}, run([0.5, 1.5]), recompute=True, directory=tmp_path, fmt=fmt)
+    first = (tmp_path / f"t.{fmt}").read_bytes()
+    b = C.cached("t", {"n": 2}, run([0.25, 3.0]), recompute=True, directory=tmp_path, fmt=fmt)
+    assert (tmp_path / f"t.{fmt}").read_bytes() == first
+    assert a.meta["sha256"] == b.meta["sha256"]
+    assert b.meta["row_times"] == {"time_s": {"total": 3.25, "max": 3.0},
+                                   "seconds": {"total": 1.625, "max": 1.5}}
+    for entry in (a, b, C.Cache("t", directory=tmp_path, fmt=fmt).load({"n": 2})):
+        assert list(entry.frame.columns) == ["omega", "name"]
+    # a table without timing columns has no such record
+    c = C.cached("u", {"n": 2}, lambda: _frame(), directory=tmp_path, fmt=fmt)
+    assert "row_times" not in c.meta

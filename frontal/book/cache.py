@@ -3,7 +3,10 @@
 A cached result is ``data/<key>.csv`` (or ``.parquet``) beside
 ``data/<key>.json``, which records the parameters that produced it, a
 fingerprint of the code that computed it, the package version, the git
-commit, the date and the run time. A chapter asks :func:`cached` for its
+commit, the date and the run time. Per-row wall times (:data:`TIMING_COLUMNS`)
+are not results: the stored table leaves them out and the record keeps their
+total and maximum, so a recompute whose results are identical writes an
+identical table. A chapter asks :func:`cached` for its
 result: the file is read when the recorded parameters equal the requested
 ones, and recomputed when they differ, when the files are damaged, or when
 ``recompute=True``.
@@ -86,6 +89,9 @@ these import is among them (a test checks it): the search's predictor and edges
 and its default scan and step (``validation``) decide what it computes."""
 
 FORMATS = ("csv", "parquet")
+
+TIMING_COLUMNS = ("time_s", "seconds")
+"""Columns of per-row wall time that sweeps and studies report (seconds spent on the row)."""
 
 
 def data_dir(path=None) -> Path:
@@ -366,6 +372,17 @@ def _table_bytes(df: pd.DataFrame, fmt: str) -> bytes:
     return buf.getvalue()
 
 
+def _split_timing(frame: pd.DataFrame) -> tuple[pd.DataFrame, dict]:
+    """``frame`` without its :data:`TIMING_COLUMNS`, and ``{column: {"total", "max"}}`` of them."""
+    cols = [c for c in TIMING_COLUMNS if c in frame.columns]
+    summary = {}
+    for c in cols:
+        v = pd.to_numeric(frame[c], errors="coerce")
+        summary[c] = {"total": round(float(v.sum()), 3),
+                      "max": round(float(v.max()), 3) if v.notna().any() else None}
+    return (frame.drop(columns=cols) if cols else frame), summary
+
+
 def _read_table(payload: bytes, fmt: str) -> pd.DataFrame:
     if fmt == "csv":
         return pd.read_csv(io.BytesIO(payload))
@@ -488,15 +505,21 @@ class Cache:
 
     def save(self, frame: pd.DataFrame, params, runtime: float = math.nan,
              extra: dict | None = None, code: dict | None = None) -> CacheEntry:
-        """Write ``frame`` and its metadata atomically (table first, record last)."""
+        """Write ``frame`` and its metadata atomically (table first, record last).
+
+        The per-row wall times (:data:`TIMING_COLUMNS`) go to the record's
+        ``row_times`` (total and maximum), not into the table."""
         from .._version import __version__
 
+        frame, row_times = _split_timing(frame)
         payload = _table_bytes(frame, self.fmt)
         meta = {"key": self.key, "parameters": _normalise(params),
                 "package_version": __version__, "git_commit": git_commit(),
                 "date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
                 "runtime_s": round(float(runtime), 3), "rows": int(len(frame)),
                 "format": self.fmt, "sha256": hashlib.sha256(payload).hexdigest()}
+        if row_times:
+            meta["row_times"] = row_times
         if code is not None:
             meta["fingerprint"] = code
         if extra:
