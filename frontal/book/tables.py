@@ -1,5 +1,7 @@
 """Tables as the book shows them: rounded, units in the headers, no index column, nothing cut off.
 
+(And :func:`prose`: a generated sentence shown as text, not as program output.)
+
 :func:`table` turns a result frame (or a pivot of one) into a pandas
 ``Styler``: a non-trivial index becomes ordinary columns, multi-level column
 labels are joined, known column names get a readable header with their unit
@@ -10,6 +12,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import re
 
 import numpy as np
 import pandas as pd
@@ -169,3 +172,37 @@ def table(df: pd.DataFrame, digits: int = 4, headers: dict | None = None, captio
     if caption:
         sty = sty.set_caption(caption)
     return sty
+
+
+_MD_SPECIAL = re.compile(r"([\\`*_\[\]<>|$#~])")
+_CLAIM_ID = re.compile(r"^(C\d+) ")
+
+
+def escape_markdown(text: str) -> str:
+    """``text`` with the characters Markdown, MyST or the book's dollar math would read as
+    markup backslash-escaped, so that it shows as written."""
+    return _MD_SPECIAL.sub(r"\\\1", str(text))
+
+
+def prose(text: str, title: str | None = None):
+    """A generated sentence (or several, one per line) as the book's text.
+
+    Each line is a paragraph; a line that opens with a claim id (``"C4 ..."``)
+    shows the id in bold. With ``title`` the paragraphs sit in a note box of that
+    title. Returns an ``IPython.display.Markdown`` (the book renders cell Markdown
+    as MyST).
+    """
+    from IPython.display import Markdown
+
+    paras = []
+    for line in str(text).splitlines():
+        line = line.strip()
+        if not line:
+            continue
+        m = _CLAIM_ID.match(line)
+        paras.append(f"**{m.group(1)}** {escape_markdown(line[m.end():])}" if m
+                     else escape_markdown(line))
+    body = "\n\n".join(paras)
+    if title:
+        body = f":::{{admonition}} {escape_markdown(title)}\n:class: note\n\n{body}\n:::"
+    return Markdown(body)
