@@ -19,13 +19,14 @@ def _shown(markdown: str) -> str:
     return html.unescape(re.sub(r"<[^>]+>", "", out)).strip()
 
 
-@settings(max_examples=200, deadline=None)
-@given(st.text(alphabet="ab _*$[]()<>|#~`\\-×ω−^!.", min_size=1, max_size=40))
+@settings(max_examples=300, deadline=None)
+@given(st.text(alphabet="ab 019_*$[]()<>|#~`\\-+=×ω−^!.", min_size=1, max_size=40))
 def test_escaped_text_shows_as_written(text):
+    """Any one line (prose strips them) shows as written: inline markup, dollar math, and a
+    start that would open a list, a heading or a thematic break ("- ", "1. ", "# ", "---")."""
     text = text.strip()
-    if not text or text[0] in "-" or text.startswith("    "):
-        return  # a leading dash or indent is block syntax, not text; prose strips lines
-    assert _shown(escape_markdown(text)) == text
+    if text:
+        assert _shown(escape_markdown(text)) == text
 
 
 def test_sentences_of_the_book_render_literally():

@@ -176,12 +176,16 @@ def table(df: pd.DataFrame, digits: int = 4, headers: dict | None = None, captio
 
 _MD_SPECIAL = re.compile(r"([\\`*_\[\]<>|$#~])")
 _CLAIM_ID = re.compile(r"^(C\d+) ")
+_BLOCK_START = re.compile(r"^(\d{1,9})([.)])|^([-+=])")
 
 
 def escape_markdown(text: str) -> str:
-    """``text`` with the characters Markdown, MyST or the book's dollar math would read as
-    markup backslash-escaped, so that it shows as written."""
-    return _MD_SPECIAL.sub(r"\\\1", str(text))
+    """``text`` (one line) with what Markdown, MyST or the book's dollar math would read as
+    markup backslash-escaped, so that it shows as written: inline markup anywhere, and a
+    line start that would open a list or a heading ("- ", "+ ", "1. ", "2) ", "===")."""
+    out = _MD_SPECIAL.sub(r"\\\1", str(text))
+    return _BLOCK_START.sub(lambda m: (m.group(1) + "\\" + m.group(2)) if m.group(1)
+                            else "\\" + m.group(3), out, count=1)
 
 
 def prose(text: str, title: str | None = None):
