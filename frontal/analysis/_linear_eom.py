@@ -4,7 +4,7 @@ Each function fills ``out`` (row-major for matrices); see frontal.analysis.deriv
 """
 from math import cos, sin  # noqa: F401
 
-from numba import njit
+from ..dynamics._jit import njit
 
 
 

@@ -108,7 +108,7 @@ def generate() -> str:
         '"""',
         "from math import cos, sin  # noqa: F401",
         "",
-        "from numba import njit",
+        "from ..dynamics._jit import njit",
         "",
     ]
     chunks = ["\n".join(chunks)]

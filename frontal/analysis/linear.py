@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
-from numba import njit
+from ..dynamics._jit import njit
 
 from . import _linear_eom as E
 from ..dynamics import status as st

@@ -23,7 +23,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+from ..dynamics._jit import njit
 
 from ..dynamics import status as st
 from ..dynamics.engine import guards_along

@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from ._jit import njit
 
 from .layout import P_DELTA, P_L0, P_PROFILE, P_S, P_T
 

@@ -30,7 +30,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from ._jit import njit
 
 H_REL = 1e-6
 """Relative step of the central differences at events (guard gradient, reset derivatives)."""

@@ -2,7 +2,7 @@
 
 from math import cos, sin  # noqa: F401
 
-from numba import njit
+from .._jit import njit
 
 @njit(cache=True, fastmath=False)
 def fixed_hip_kinematics(l, th, lsw, rho, d):

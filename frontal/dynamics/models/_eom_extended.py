@@ -2,7 +2,7 @@
 
 from math import cos, sin, sqrt  # noqa: F401
 
-from numba import njit
+from .._jit import njit
 
 @njit(cache=True, fastmath=False)
 def ext_torso_from_foot(l1, ta, t1, l2, t2, l1d, tad, t1d, l2d, t2d, rho, d, lm):
