@@ -12,11 +12,14 @@ Newton steps, eigenvalues), compiled model functions called from Python
 (event margins along each orbit), and the rest (Python bookkeeping of the
 search, continuation and margins). cProfile's own overhead lands in the
 Python part, so that share is an upper bound; the total is printed next to
-an unprofiled run's time.
+an unprofiled run's time, and the split of unprofiled runs whose two
+integrators are timed where the search calls them (a map at a low stride
+frequency covers a longer half stride and costs more than one at 20 rad/s).
 """
 from __future__ import annotations
 
 import argparse
+import contextlib
 import cProfile
 import io
 import pstats
@@ -51,20 +54,48 @@ def split(stats):
     return out, n
 
 
-def map_costs(model, repeat=50):
-    """Best CPU time of one plain and one variational map on the benchmark cycle at 20 rad/s."""
-    from frontal import periodic_orbit
-    from frontal.analysis.orbits import MapContext, jacobian_variational
+@contextlib.contextmanager
+def timed_maps(model):
+    """Inside: the model's two compiled integrators add their CPU time and calls to the
+    yielded ``{"plain": [s, n], "variational": [s, n]}`` (restored on exit)."""
+    from frontal.dynamics.models import get_model
 
-    from bench_core import timeit
+    m = get_model(model)
+    acc = {"plain": [0.0, 0], "variational": [0.0, 0]}
+    saved = {a: getattr(m, a) for a in ("integrate", "integrate_variational")}
 
-    x = periodic_orbit(BENCHMARK, model, 20.0).state
-    ctx = MapContext.build(BENCHMARK, model, 20.0)
-    out = []
-    for f in (lambda: ctx(x), lambda: jacobian_variational(ctx, x)):
-        f()
-        out.append(timeit(f, repeat)[0])
-    return out
+    def wrap(f, key):
+        def timed(*args):
+            t0 = time.process_time()
+            out = f(*args)
+            acc[key][0] += time.process_time() - t0
+            acc[key][1] += 1
+            return out
+        return timed
+
+    try:
+        # the model is a frozen dataclass: the benchmark swaps its fields for the run only
+        object.__setattr__(m, "integrate", wrap(saved["integrate"], "plain"))
+        object.__setattr__(m, "integrate_variational", wrap(saved["integrate_variational"], "variational"))
+        yield acc
+    finally:
+        for a, f in saved.items():
+            object.__setattr__(m, a, f)
+
+
+def in_search_split(model, repeat=5):
+    """``(total, {"plain": [s, n], "variational": [s, n]})`` of the fastest of ``repeat``
+    unprofiled searches, the maps timed where the search calls them (at every frequency of
+    the branch, not only on the 20 rad/s cycle)."""
+    best = None
+    for _ in range(repeat):
+        with timed_maps(model) as acc:
+            t0 = time.process_time()
+            min_stride_frequency(BENCHMARK, model)
+            total = time.process_time() - t0
+        if best is None or total < best[0]:
+            best = (total, acc)
+    return best
 
 
 def profile(model, top):
@@ -96,17 +127,18 @@ def profile(model, top):
     py = max(plain_run - compiled, 0.0)
     print(f"  Python without the profiler's overhead (unprofiled time minus the rest): "
           f"{py * 1e3:.1f} ms, {100 * py / plain_run:.0f} % of {plain_run * 1e3:.1f} ms")
-    # the profiler slows the compiled calls too: the same split from unprofiled
-    # per-map costs (one plain and one variational map on the 20 rad/s cycle)
-    t_plain, t_var = map_costs(model)
-    est = {"plain maps": n["plain"] * t_plain, "variational maps": n["variational"] * t_var}
-    rest = plain_run - sum(est.values())
-    print(f"  unprofiled split: plain maps {n['plain']} x {t_plain * 1e3:.3f} ms = "
-          f"{est['plain maps'] * 1e3:.1f} ms ({100 * est['plain maps'] / plain_run:.0f} %), "
-          f"variational {n['variational']} x {t_var * 1e3:.3f} ms = "
-          f"{est['variational maps'] * 1e3:.1f} ms ({100 * est['variational maps'] / plain_run:.0f} %), "
-          f"the rest (event margins, linear algebra, Python) {rest * 1e3:.1f} ms "
-          f"({100 * rest / plain_run:.0f} %)")
+    # the profiler slows the compiled calls too: the same split from unprofiled searches
+    # whose two integrators are timed where the search calls them
+    run, acc = in_search_split(model)
+    rest = run - acc["plain"][0] - acc["variational"][0]
+    parts_ = [f"plain maps {acc['plain'][1]} calls {acc['plain'][0] * 1e3:.1f} ms "
+              f"({100 * acc['plain'][0] / run:.0f} %)",
+              f"variational {acc['variational'][1]} calls {acc['variational'][0] * 1e3:.1f} ms "
+              f"({100 * acc['variational'][0] / run:.0f} %)",
+              f"the rest (event margins, linear algebra, Python) {rest * 1e3:.1f} ms "
+              f"({100 * rest / run:.0f} %)"]
+    print(f"  unprofiled split of a {run * 1e3:.1f} ms search (best of 5, maps timed in the "
+          f"search): " + ", ".join(parts_))
     if top:
         s = io.StringIO()
         pstats.Stats(pr, stream=s).sort_stats("tottime").print_stats(top)
