@@ -298,6 +298,19 @@ def _sampling(key):
     return len(picks)
 
 
+def _c18_tolerance(key):
+    """Two rows (the first and the middle) searched again at their tolerance (chapter 11)."""
+    from frontal.book.studies_compare import _c18_point
+
+    df, _ = _table(key)
+    rows = _picks(df)
+    for _, row in rows.iterrows():
+        ours = _c18_point((float(row.rtol), row.set, row.model))
+        _same_edge(ours["omega_min"], float(row.omega_min), 0.01)
+        assert ours["edge_kind"] == row.edge_kind, (row.set, row.model, row.rtol)
+    return len(rows)
+
+
 CHECKS = {
     **{k: _sweep_rows for k in ("mass_sweep", "inertia_sweep", "stiffness_sweep",
                                 "leg_length_sweep", "hip_width_sweep", "random_models_seed1",
@@ -313,7 +326,7 @@ CHECKS = {
     "linear_cohort_seed1": _linear_edges, "linear_scaling": _linear_edges,
     "why_gains": _why_gains, "edge_margins": _edge_margins, "why_inverse": _why_inverse,
     "liftoff_tangency": _liftoff_tangency, "edge_tolerance": _edge_tolerance,
-    "sampling": _sampling,
+    "sampling": _sampling, "c18_tolerance": _c18_tolerance,
 }
 
 COMMITTED = sorted(p.stem for p in Path(DATA_DIR).glob("*.json") if not p.stem.endswith(".quick"))

@@ -477,3 +477,49 @@ def sampling_figure(df, cases=None, fig=None):
     axes[0].legend(fontsize=6, loc="lower left")
     fig.tight_layout()
     return fig
+
+
+def c18_tolerance_figure(df, summary, fig=None):
+    """Claim C18 against the integrator tolerance.
+
+    ``df``: rows of :func:`frontal.book.studies_compare.c18_tolerance_study`;
+    ``summary``: :func:`frontal.book.studies_compare.c18_by_tolerance` of it. Left: each
+    set's controlled extended-model omega_s,min against rtol; an open marker where its
+    edge is named by the swing-lift margin. Right: C18's number (median of
+    1 - extended / fixed hip, %) against rtol, with the paper's 10-20 % band. Returns
+    the figure.
+    """
+    import matplotlib.pyplot as plt
+
+    fig = fig or plt.figure(figsize=(9.0, 3.4))
+    ax, bx = fig.subplots(1, 2)
+    ext = df[df.model == "extended"]
+    for j, (name, g) in enumerate(ext.groupby("set", sort=False)):
+        g = g.sort_values("rtol")
+        col = f"C{j}"
+        ax.plot(g.rtol, g.omega_min, "-", color=col, lw=1, label=name)
+        lift = g.edge_event.fillna("").eq("swing_lift")
+        ax.scatter(g.rtol[~lift], g.omega_min[~lift], color=col, s=22, zorder=3)
+        ax.scatter(g.rtol[lift], g.omega_min[lift], facecolors="white", edgecolors=col, s=22,
+                   zorder=3)
+    ax.scatter([], [], facecolors="white", edgecolors="k", s=22, label="edge: swing lift")
+    ax.set_xscale("log")
+    ax.set_xlabel("integrator rtol (atol = rtol / 100)")
+    ax.set_ylabel(OMEGA_LABEL)
+    ax.set_title("(a) extended model with stance PD, per set", fontsize=9, loc="left")
+    ax.legend(fontsize=6, ncol=2)
+    ax.grid(alpha=0.3)
+    s = summary.sort_values("rtol")
+    bx.axhspan(10, 20, color="0.85", label="the paper's claim (10–20 %)")
+    bx.plot(s.rtol, s.median_pct, "o-", color="C2", label="ours: median over the sets")
+    bx.axhline(0, color="k", lw=0.8)
+    bx.set_xscale("log")
+    bx.set_xlabel("integrator rtol (atol = rtol / 100)")
+    bx.set_ylabel("extended below fixed hip (%)")
+    bx.set_title("(b) claim C18's number", fontsize=9, loc="left")
+    bx.legend(fontsize=7)
+    bx.grid(alpha=0.3)
+    for a in (ax, bx):
+        a.invert_xaxis()
+    fig.tight_layout()
+    return fig

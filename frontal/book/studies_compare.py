@@ -102,7 +102,72 @@ def gain_control(model, factor):
     return {"kp": ACTIVE_CONTROL[model]["kp"] * factor}
 
 
+# ------------------------------------------- C18 against the integrator tolerance
+C18_TOLERANCES = (1e-9, 1e-10, 1e-11, 1e-12)
+"""Integrator rtol values of :func:`c18_tolerance_study` (atol = rtol / 100); 1e-10 is the default."""
+
+
+def _c18_point(item) -> dict:
+    rtol, name, model = item
+    r = min_stride_frequency(PARAM_SETS[name], model, control=ACTIVE_CONTROL[model], rtol=rtol,
+                             atol=rtol * 1e-2)
+    return {"rtol": rtol, "set": name, "model": model, "omega_min": r.omega,
+            "edge_kind": r.edge.kind if r.edge else "",
+            "edge_event": (r.edge.event or "") if r.edge else "", "nmaps": r.nmaps}
+
+
+def c18_tolerance_study(recompute=False, quick=False, executor=None):
+    """The active comparison of claim C18 (every set, the three models with the paper's stance
+    PDs) at the integrator tolerances :data:`C18_TOLERANCES`: one row per (rtol, set, model)
+    with omega_s,min and the kind and event of its edge. :func:`c18_by_tolerance` gives the
+    claim's number and verdict at each tolerance."""
+    from ..analysis.sweeps import map_points
+
+    tols = C18_TOLERANCES[:2] if quick else C18_TOLERANCES
+    items = [(t, n, m) for t in tols for n in _sets(quick)
+             for m in ("fixed_hip", "fixed_ankle", "extended")]
+
+    def compute():
+        out = map_points(_c18_point, items, executor=executor, progress=False)
+        return out[["rtol", "set", "model", "omega_min", "edge_kind", "edge_event", "nmaps"]]
+
+    return cached("c18_tolerance", {"rtol": list(tols), "atol": "rtol / 100",
+                                    "sets": list(_sets(quick))}, compute,
+                  recompute=recompute, quick=quick)
+
+
+def c18_by_tolerance(df: pd.DataFrame) -> pd.DataFrame:
+    """Per rtol of a :func:`c18_tolerance_study` table: C18's number (median over the sets of
+    1 - extended / fixed hip, %, both controlled), whether the extended model stays above the
+    fixed ankle in every set, the verdict under the ledger's criterion, and how many of the
+    extended model's edges are named by the swing-lift margin."""
+    rows = []
+    for rtol, g in df.groupby("rtol", sort=False):
+        med, short, v = c18_verdict(g)
+        ext = g[g.model == "extended"]
+        rows.append({"rtol": float(rtol), "median_pct": med, "above_fixed_ankle": short,
+                     "verdict": v, "swing_lift_edges": int((ext.edge_event == "swing_lift").sum()),
+                     "sets": int(len(ext))})
+    return pd.DataFrame(rows).sort_values("rtol", ascending=False, ignore_index=True)
+
+
 # ---------------------------------------------------------------- claims
+def c18_verdict(active: pd.DataFrame):
+    """``(median, short, verdict)`` of claim C18 from an active comparison (columns ``set``,
+    ``model``, ``omega_min``): the median over the sets of 1 - extended / fixed hip (%),
+    whether the extended model is above the fixed ankle in every set, and the verdict
+    (reproduced within 10-20 % and above the fixed ankle in every set)."""
+    a_ext = active[active.model == "extended"].set_index("set").omega_min
+    a_fh = active[active.model == "fixed_hip"].set_index("set").omega_min
+    a_fa = active[active.model == "fixed_ankle"].set_index("set").omega_min
+    rel = ((1 - a_ext / a_fh) * 100).dropna()
+    med = float(rel.median()) if len(rel) else math.nan
+    short = bool(((a_ext - a_fa).dropna() > 0).all()) if len(rel) else False
+    v = C.in_range(med, 10, 20) if short else ("partly" if C.in_range(med, 10, 20) != "not"
+                                               else "not")
+    return med, short, v
+
+
 def first_band_frame(df):
     """``df`` with ``omega_min`` (and ``crossing``, ``upper_edge``) taken from the first
     stable band met on the way down instead of the lowest band."""
@@ -160,14 +225,7 @@ def assess_active(passive, active, gains=None) -> list:
     rows.append(C._row("C17", f"fixed ankle, K_P = 300: ω_s,min {C.fmt(med)} % lower (median, "
                        f"{len(ca)} sets)", f"{C.fmt(med - 85)} points vs 85 %",
                        C.in_range(med, 75, 95), "reproduced within 75–95 % lower"))
-    a_ext = active[active.model == "extended"].set_index("set").omega_min
-    a_fh = active[active.model == "fixed_hip"].set_index("set").omega_min
-    a_fa = active[active.model == "fixed_ankle"].set_index("set").omega_min
-    rel = ((1 - a_ext / a_fh) * 100).dropna()
-    med = float(rel.median()) if len(rel) else math.nan
-    short = bool(((a_ext - a_fa).dropna() > 0).all()) if len(rel) else False
-    v = C.in_range(med, 10, 20) if short else ("partly" if C.in_range(med, 10, 20) != "not"
-                                               else "not")
+    med, short, v = c18_verdict(active)
     rows.append(C._row("C18", f"extended active {C.fmt(med)} % below active fixed hip (median); "
                        f"{'above' if short else 'not always above'} active fixed ankle",
                        f"{C.fmt(med - 15)} points vs 15 %", v,
