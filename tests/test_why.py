@@ -226,3 +226,17 @@ def test_largest_step_finds_the_band_switch():
     smooth = g.assign(omega_min=[20.0, 17.0, 15.0, 13.8, 13.2], edge_kind="flip", model="m", curve="a")
     assert W.why_mass(smooth).startswith("Every curve")
     assert "jumps 15.10 → 7.30" in W.why_mass(g.assign(model="m", curve="b"))
+
+
+def test_c18_clause_says_whether_the_verdict_depends_on_the_tolerance():
+    from frontal.book.studies_why import _c18_tolerance_clause
+
+    tol = pd.DataFrame({"rtol": [1e-9, 1e-10, 1e-12], "median_pct": [1.9, -8.5, -16.4],
+                        "verdict": ["not", "not", "not"]})
+    same = _c18_tolerance_clause(tol)
+    assert "from rtol 1e-9 to 1e-12" in same and "+1.9 % to -16.4 %" in same
+    assert '"not" at every one' in same
+    tol.loc[0, "verdict"] = "partly"
+    changed = _c18_tolerance_clause(tol)
+    assert "the verdict changes (partly at 1e-9, not at 1e-10, not at 1e-12)" in changed
+    assert _c18_tolerance_clause(None) == "" and _c18_tolerance_clause(tol.iloc[:1]) == ""

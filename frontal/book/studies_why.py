@@ -1131,7 +1131,11 @@ def why_gains(gains: pd.DataFrame) -> str:
             "torque limits, or a foot that can tip).")
 
 
-def why_extended_active(passive: pd.DataFrame, active: pd.DataFrame) -> str:
+def why_extended_active(passive: pd.DataFrame, active: pd.DataFrame,
+                        tolerance: pd.DataFrame | None = None) -> str:
+    """Why C18 fails: the stance PDs barely move any model. ``tolerance``: the
+    :func:`frontal.book.studies_compare.c18_by_tolerance` summary, for a clause on how
+    C18's number and verdict depend on the integrator tolerance."""
     pa = passive.pivot_table(index="set", columns="model", values="omega_min")
     ac = active.pivot_table(index="set", columns="model", values="omega_min")
     if "extended" not in pa or "extended" not in ac:
@@ -1148,7 +1152,23 @@ def why_extended_active(passive: pd.DataFrame, active: pd.DataFrame) -> str:
             f"(medians over the sets), so the extended model's gap to the fixed hip goes from "
             f"{p_rel.median():+.1f} % passive to {a_rel.median():+.1f} % controlled"
             + (" (the ordering flips)" if flips else "") + ": the PDs are too weak to move "
-            "any model much (C16, C17).")
+            "any model much (C16, C17)." + _c18_tolerance_clause(tolerance))
+
+
+def _c18_tolerance_clause(tol: pd.DataFrame | None) -> str:
+    if tol is None or len(tol) < 2:
+        return ""
+    t = tol.sort_values("rtol", ascending=False)
+    e = lambda x: f"{x:.0e}".replace("e-0", "e-")  # noqa: E731 - 1e-9, not 1e-09
+    lo, hi = t.iloc[0], t.iloc[-1]
+    verdicts = list(dict.fromkeys(t.verdict))
+    same = (f"the verdict is \"{verdicts[0]}\" at every one of them" if len(verdicts) == 1 else
+            "the verdict changes (" + ", ".join(f"{r.verdict} at {e(r.rtol)}"
+                                                 for r in t.itertuples()) + ")")
+    return (f" C18's number depends on the integrator tolerance: from rtol {e(lo.rtol)} to "
+            f"{e(hi.rtol)} the controlled extended model's median distance below the controlled "
+            f"fixed hip moves from {lo.median_pct:+.1f} % to {hi.median_pct:+.1f} %, as its edges "
+            f"named by the swing-lift margin rise with the tolerance; {same}.")
 
 
 def why_by_edges(df: pd.DataFrame, group, metric, label: str) -> str:
