@@ -77,8 +77,8 @@ QUICK_DIR = ROOT / "_build" / "quick-data"
 SCRATCH_DIR = ROOT / "_build" / "data-scratch"
 """Full-size results computed by a run that did not ask for a recompute (untracked)."""
 
-CORE_MODULES = ("dynamics/_jit", "dynamics/params", "dynamics/gait", "dynamics/layout", "dynamics/engine",
-                "dynamics/variational", "dynamics/validation", "analysis/orbits",
+CORE_MODULES = ("dynamics/_jit", "dynamics/params", "dynamics/gait", "dynamics/layout",
+                "dynamics/engine", "dynamics/variational", "dynamics/validation", "analysis/orbits",
                 "analysis/search", "analysis/continuation", "analysis/margins",
                 "dynamics/status", "analysis/predict", "analysis/design", "dynamics/models/*")
 """The numerical core: modules (``dynamics/models/*``: every

@@ -107,13 +107,19 @@ C18_TOLERANCES = (1e-9, 1e-10, 1e-11, 1e-12)
 """Integrator rtol values of :func:`c18_tolerance_study` (atol = rtol / 100); 1e-10 is the default."""
 
 
+def tolerance_row(params, model, control, rtol) -> dict:
+    """One search at integrator tolerance ``rtol`` (atol = rtol / 100): ``rtol``,
+    ``omega_min``, the kind and event of its edge, the bands and the maps it took."""
+    r = min_stride_frequency(params, model, control=control, rtol=rtol, atol=rtol * 1e-2)
+    return {"rtol": rtol, "omega_min": r.omega, "edge_kind": r.edge.kind if r.edge else "",
+            "edge_event": (r.edge.event or "") if r.edge else "", "bands": r.bands_text(),
+            "n_bands": r.n_bands, "nmaps": r.nmaps}
+
+
 def _c18_point(item) -> dict:
     rtol, name, model = item
-    r = min_stride_frequency(PARAM_SETS[name], model, control=ACTIVE_CONTROL[model], rtol=rtol,
-                             atol=rtol * 1e-2)
-    return {"rtol": rtol, "set": name, "model": model, "omega_min": r.omega,
-            "edge_kind": r.edge.kind if r.edge else "",
-            "edge_event": (r.edge.event or "") if r.edge else "", "nmaps": r.nmaps}
+    return {"set": name, "model": model,
+            **tolerance_row(PARAM_SETS[name], model, ACTIVE_CONTROL[model], rtol)}
 
 
 def c18_tolerance_study(recompute=False, quick=False, executor=None):

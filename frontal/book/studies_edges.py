@@ -296,15 +296,12 @@ TOLERANCE_CASES = (("fixed hip, passive", "fixed_hip", False),
 
 
 def _tolerance_point(item) -> dict:
-    from .studies_compare import gain_control
+    from .studies_compare import gain_control, tolerance_row
 
     case, model, active, rtol = item
     control = gain_control(model, 1.0) if active else None
-    r = min_stride_frequency(BENCHMARK, model, control=control, rtol=rtol, atol=rtol * 1e-2)
-    return {"case": case, "model": model, "stance_pd": active, "rtol": rtol,
-            "omega_min": r.omega, "edge_kind": r.edge.kind if r.edge else "",
-            "edge_event": (r.edge.event or "") if r.edge else "", "bands": r.bands_text(),
-            "n_bands": r.n_bands, "nmaps": r.nmaps}
+    return {"case": case, "model": model, "stance_pd": active,
+            **tolerance_row(BENCHMARK, model, control, rtol)}
 
 
 def tolerance_study(recompute=False, quick=False, executor=None):

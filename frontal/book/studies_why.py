@@ -34,6 +34,7 @@ import numpy as np
 import pandas as pd
 
 from . import claims as C
+from .tables import power_text
 from ..dynamics.params import BENCHMARK, GRAVITY, ModelParams
 
 CHAPTER = "15_disagreements"
@@ -1159,7 +1160,7 @@ def _c18_tolerance_clause(tol: pd.DataFrame | None) -> str:
     if tol is None or len(tol) < 2:
         return ""
     t = tol.sort_values("rtol", ascending=False)
-    e = lambda x: f"{x:.0e}".replace("e-0", "e-")  # noqa: E731 - 1e-9, not 1e-09
+    e = power_text
     lo, hi = t.iloc[0], t.iloc[-1]
     verdicts = list(dict.fromkeys(t.verdict))
     same = (f"the verdict is \"{verdicts[0]}\" at every one of them" if len(verdicts) == 1 else

@@ -174,6 +174,11 @@ def table(df: pd.DataFrame, digits: int = 4, headers: dict | None = None, captio
     return sty
 
 
+def power_text(x: float) -> str:
+    """A power of ten as prose writes it: ``1e-9``, not ``1e-09``."""
+    return f"{x:.0e}".replace("e-0", "e-").replace("e+0", "e")
+
+
 _MD_SPECIAL = re.compile(r"([\\`*_\[\]<>|$#~])")
 _CLAIM_ID = re.compile(r"^(C\d+) ")
 _BLOCK_START = re.compile(r"^(\d{1,9})([.)])|^([-+=])")
