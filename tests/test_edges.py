@@ -586,7 +586,8 @@ def test_an_edge_where_the_stable_cycle_is_lost_is_named_by_its_vanishing_margin
     assert any(e.bracket[0] - 1e-9 <= f <= e.bracket[1] + 1e-9 for f in e.evidence["no_orbit_found"])
     # the band above ends there, at a stable orbit with almost no dip force left
     band = next(b for b in r.bands if b.lower is e)
-    assert band.low_orbit.stable and abs(band.omega_low - e.bracket[1]) < 1e-9
+    assert band.low_orbit.stable and abs(band.low_orbit.omega - e.bracket[1]) < 1e-9
+    assert band.omega_low == e.omega  # the band's edge is the located one
     assert 0 < band.low_orbit.margins["trailing_force_dip"].value < 0.01 * 9.81
     # continuation from the band's last orbit loses the cycle within the bracket
     lost_at = periodic_orbit(BENCHMARK, "extended", e.bracket[0], guess=band.low_orbit.state,

@@ -118,12 +118,13 @@ def check_orbit(r, model, omega, rtol=1e-10, atol=1e-12):
 def check_search(r, resolution):
     if r.found:
         lo, hi = r.bracket
-        assert hi == r.omega
+        # omega_s,min is the located edge, inside its bracket; the stable side's orbit is kept
+        assert r.orbit is not None and r.orbit.stable and r.orbit.omega == hi
         if r.crossing != "none":  # "none": stable down to the bottom of the scan
             assert lo < hi and hi - lo <= resolution * (1 + 1e-9)
+            assert lo <= r.omega <= hi and r.omega == r.edge.omega
         else:  # stable at the scan's last orbit: an upper bound, at or above omega_min
-            assert r.at_scan_limit and lo <= hi
-        assert r.orbit is not None and r.orbit.stable and r.orbit.omega == r.omega
+            assert r.at_scan_limit and lo <= hi and r.omega == hi
     else:
         assert math.isnan(r.omega) and r.reason
 

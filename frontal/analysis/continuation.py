@@ -334,11 +334,24 @@ class Edge:
                 f"bracket=[{self.bracket[0]:.4f}, {self.bracket[1]:.4f}], value={self.value:.4g})")
 
 
+LOCATED_KINDS = ("flip", "fold", "torus", "grazing", "fall")
+"""Edge kinds that are located between two solves (``omega`` inside the bracket)."""
+
+
+def edge_omega(edge: Edge, orbit) -> float:
+    """Where a band ends at ``edge`` (rad/s): the located edge, or for an edge that is
+    not located (``scan_limit``, ``solver_failure``) the last stable ``orbit`` found."""
+    if edge is not None and edge.kind in LOCATED_KINDS and math.isfinite(edge.omega):
+        return float(edge.omega)
+    return float(orbit.omega)
+
+
 @dataclass
 class Band:
     """A stable interval of the branch: [lower.omega, upper.omega] with both edges.
 
-    ``low_orbit``/``high_orbit`` are the lowest and highest stable orbits found in it.
+    ``low_orbit``/``high_orbit`` are the lowest and highest stable orbits found in it;
+    ``omega_low``/``omega_high`` are its located edges.
     """
 
     lower: Edge
@@ -348,12 +361,15 @@ class Band:
 
     @property
     def omega_low(self) -> float:
-        """Lowest stable frequency found in the band (rad/s)."""
-        return self.low_orbit.omega
+        """The band's lower edge as located (rad/s, ``lower.omega``); the lowest stable
+        orbit found where the edge is not a located one (the end of the scan, a solver
+        failure)."""
+        return edge_omega(self.lower, self.low_orbit)
 
     @property
     def omega_high(self) -> float:
-        return self.high_orbit.omega
+        """The band's upper edge as located (rad/s), as :attr:`omega_low`."""
+        return edge_omega(self.upper, self.high_orbit)
 
     def __repr__(self):
         return (f"Band([{self.omega_low:.3f}, {self.omega_high:.3f}] rad/s, "

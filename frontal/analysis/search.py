@@ -61,11 +61,13 @@ class MinFrequencyResult:
     Attributes
     ----------
     omega : float
-        omega_s,min (rad/s): the lowest stable frequency found in the chosen
-        band (lowest band, or first band met with ``rule="first"``); ``nan``
-        when no stable cycle was met.
+        omega_s,min (rad/s): the located lower edge of the chosen band (lowest
+        band, or first band met with ``rule="first"``), ``edge.omega``; at a
+        ``scan_limit`` edge the lowest stable orbit found (an upper bound, see
+        :attr:`at_scan_limit`); ``nan`` when no stable cycle was met.
     bracket : (float, float)
-        (other side of the edge, stable side) frequencies (rad/s).
+        (other side of the edge, stable side) frequencies (rad/s): the two
+        solves around the edge, ``omega`` lies between them.
     edge : Edge
         The band's lower edge: ``kind`` (flip, fold, torus, grazing, fall,
         scan_limit, solver_failure), ``event`` (the vanishing margin of a
@@ -80,12 +82,13 @@ class MinFrequencyResult:
     reason : str
         What happens at the edge, in words.
     orbit : OrbitResult
-        The stable orbit at ``omega``.
+        The lowest stable orbit found in the chosen band (at ``orbit.omega``, the
+        stable side of ``bracket``).
     upper_edge : float
         Upper edge of the chosen band (rad/s), ``nan`` if it reaches the top of
         the scan (``omega_max``).
     omega_first_band, omega_lowest_band : float
-        omega_s,min by the two rules (rad/s).
+        omega_s,min by the two rules (rad/s), located edges as ``omega``.
     branch : pandas.DataFrame
         Every solve (accepted and rejected): omega, max_multiplier, stable,
         status, reason, dominant, route, accepted and the event margins.
@@ -175,8 +178,8 @@ class MinFrequencyResult:
             w = u.loc[u.resolution.idxmax()]
             lines.append(f"  {len(u)} steps coarser than the branch's curves (largest ratio "
                          f"{w.resolution:.3g}, [{w.omega:.4f}, {w.omega_from:.4f}] rad/s)")
-        lines.append(f"  omega_s,min = {self.omega:.4f} rad/s ({self.rule} band, "
-                     f"lower edge {self.crossing})")
+        lines.append(f"  omega_s,min = {self.omega:.4f} rad/s, bracket [{self.bracket[0]:.4f}, "
+                     f"{self.bracket[1]:.4f}] ({self.rule} band, lower edge {self.crossing})")
         return "\n".join(lines)
 
     def to_dict(self) -> dict:
@@ -185,6 +188,7 @@ class MinFrequencyResult:
              "crossing": self.crossing, "reason": self.reason,
              "upper_edge": self.upper_edge, "omega_max": self.omega_max,
              "at_scan_limit": self.at_scan_limit,
+             "omega_min_orbit": self.orbit.omega if self.orbit else math.nan,
              "max_multiplier_at_edge": self.orbit.max_multiplier if self.orbit else math.nan,
              "nmaps": self.nmaps, "found": self.found, "rule": self.rule,
              "n_bands": self.n_bands, "omega_min_first_band": self.omega_first_band,
@@ -1002,7 +1006,7 @@ def min_stride_frequency(params: ModelParams, model="fixed_hip", control=None,
                                   end)
     hi = chosen.low_orbit
     e = chosen.lower
-    lo_omega = e.bracket[0] if e.kind != "scan_limit" else omega_min
+    bracket = (e.bracket[0], hi.omega) if e.kind != "scan_limit" else (omega_min, hi.omega)
     upper = math.nan if chosen.upper.kind == "scan_limit" else chosen.upper.omega
     if hi.exists and hi.margins is not None:  # durations and step width for the edge orbit
         from .orbits import MapContext, describe
@@ -1010,7 +1014,7 @@ def min_stride_frequency(params: ModelParams, model="fixed_hip", control=None,
         ctx = MapContext.build(params, model, hi.omega, control,
                                **{k: v for k, v in kw.items() if k in ("rtol", "atol")})
         hi.durations, hi.step_width = describe(ctx, hi.state)
-    return MinFrequencyResult(model.name, params, hi.omega, (lo_omega, hi.omega),
+    return MinFrequencyResult(model.name, params, chosen.omega_low, bracket,
                               CROSSING[e.kind], _reason(e), hi, upper, omega_max, branch,
                               control, br.nmaps, e, bands, br.special, rule,
                               first.omega_low, lowest.omega_low, end)
