@@ -7,6 +7,7 @@ of P is the symmetric period-one cycle.
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -177,6 +178,10 @@ class OrbitResult:
         When the solve failed: the status most of its rejected trial points
         and probes had (e.g. flight), 0 when none was an event. Tells
         "an event is near" from "no orbit found".
+    continued_from : float
+        When the orbit was found (or lost) by continuation from another stride
+        frequency because the default start did not converge (see
+        :func:`periodic_orbit`): that frequency (rad/s); ``nan`` otherwise.
     history : list of float
         Residuals of the accepted Newton iterates.
     """
@@ -199,9 +204,24 @@ class OrbitResult:
     margins: dict = field(default_factory=dict)
     near_event: int = 0
     history: list = field(default_factory=list)
+    continued_from: float = math.nan
 
     @property
     def reason(self) -> str:
+        """What the result is: ``"ok"``; for ``NO_CONVERGENCE``, that no cycle was found
+        from the start(s) tried (and which event the solver's trial points met); for an
+        event status, that the followed cycle itself has that event at ``omega``."""
+        if self.status == st.NO_CONVERGENCE:
+            where = "from this start"
+            if math.isfinite(self.continued_from):
+                where = f"from this start or by continuation from {self.continued_from:.4g} rad/s"
+            text = f"no periodic orbit found {where} (shooting did not converge)"
+            if self.near_event:
+                text += f"; its trial points met: {st.reason(self.near_event)}"
+            return text
+        if self.status != st.OK and math.isfinite(self.continued_from):
+            return (f"the cycle followed from {self.continued_from:.4g} rad/s ends above this "
+                    f"frequency: {st.reason(self.status)}")
         return st.reason(self.status)
 
     @property
@@ -494,8 +514,9 @@ def newton(P, x0, tol=None, max_iter=40, J0=None, jac=None, exact=None, rate=Non
     trials: dict = {}
     fx, s = P(x)
     if s:
+        # the start is not a walking step: no cycle found from it (its event is a trial's)
         trials[int(s)] = 1
-        return NewtonOutcome(x, math.inf, s, 0, None, [], trials)
+        return NewtonOutcome(x, math.inf, st.NO_CONVERGENCE, 0, None, [], trials)
     noise = map_noise(P, x)
     tol = noise if tol is None else max(float(tol), noise)
     r = fx - x
@@ -612,7 +633,7 @@ def nelder_mead(P, x0, tol=1e-10, max_iter=20000):
     x = r.x
     fx, s = P(x)
     res = float(np.max(np.abs(fx - x))) if s == 0 else math.inf
-    return x, res, (st.OK if res <= max(tol, 1e-8) else st.NO_CONVERGENCE) if s == 0 else s, r.nit
+    return x, res, st.OK if s == 0 and res <= max(tol, 1e-8) else st.NO_CONVERGENCE, r.nit
 
 
 def settle(P, x0, n=30):
@@ -646,7 +667,7 @@ def describe(ctx: MapContext, x):
 def periodic_orbit(params: ModelParams, model="fixed_hip", omega: float = 20.0, guess=None,
                    method="newton", control=None, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL,
                    tol=None, multipliers=True, jacobian="auto", describe_orbit=True,
-                   margins=True, _jacobian=None) -> OrbitResult:
+                   margins=True, continuation=True, _jacobian=None) -> OrbitResult:
     """The symmetric period-one walking cycle at stride frequency ``omega``.
 
     Parameters
@@ -658,7 +679,9 @@ def periodic_orbit(params: ModelParams, model="fixed_hip", omega: float = 20.0, 
         Stride frequency omega_s (rad/s), T = 2 pi / omega_s.
     guess : array_like, optional
         Section state to start from; by default the map is iterated from the
-        model's rough initial state.
+        model's rough initial state, and where that finds no cycle the cycle is
+        followed to ``omega`` from the frequency where
+        :func:`frontal.min_stride_frequency` starts its branch (``continuation``).
     method : {"newton", "nelder-mead"}
         Newton shooting (default) or the paper's Nelder-Mead route.
     control : dict, optional
@@ -678,6 +701,14 @@ def periodic_orbit(params: ModelParams, model="fixed_hip", omega: float = 20.0, 
         Compute the event margins along the cycle (one recorded flow).
     describe_orbit : bool
         Fill ``durations`` and ``step_width`` (two more flows; searches skip it).
+    continuation : bool
+        Without a ``guess``, when the default start finds no cycle, follow the
+        search's branch to ``omega`` (:func:`frontal.analysis.search.follow_to`;
+        ``continued_from`` on the result says from where). Where that branch
+        ends above ``omega`` because an event margin vanishes, the result's
+        status is that event (the cycle itself has it); where no cycle is
+        found, the status is "no periodic orbit found", with the event the
+        solver's trial points met in ``near_event``.
 
     Returns
     -------
@@ -686,10 +717,35 @@ def periodic_orbit(params: ModelParams, model="fixed_hip", omega: float = 20.0, 
     validation.check_orbit(params, model, omega, guess=guess, method=method, control=control,
                            rtol=rtol, atol=atol, tol=tol, multipliers=multipliers,
                            jacobian=jacobian, describe_orbit=describe_orbit)
+    continuation = validation.flag("continuation", continuation)
     ctx = MapContext.build(params, model, omega, control, rtol, atol)
-    return shoot(ctx, params, guess=guess, method=method, control=control, tol=tol,
-                 multipliers=multipliers, jacobian=jacobian, describe_orbit=describe_orbit,
-                 margins=margins, _jacobian=_jacobian)
+    opts = dict(method=method, control=control, tol=tol, multipliers=multipliers,
+                jacobian=jacobian, describe_orbit=describe_orbit, margins=margins)
+    r = shoot(ctx, params, guess=guess, _jacobian=_jacobian, **opts)
+    if r.exists or guess is not None or not continuation:
+        return r
+    return _continued(params, ctx, r, opts)
+
+
+def _continued(params, ctx, failed, opts):
+    """The cold start's fallback: the search's branch followed to ``ctx.omega``."""
+    from .margins import BY_NAME
+    from .search import follow_to
+
+    found, end, start = follow_to(params, ctx.model, ctx.omega, control=opts["control"],
+                                  rtol=ctx.rtol, atol=ctx.atol)
+    if found is not None:
+        r = shoot(ctx, params, guess=found.state, _jacobian=found.jacobian, **opts)
+        if r.exists:
+            r.continued_from = start
+            r.nmaps = ctx.nmaps
+            return r
+    failed.continued_from = start
+    if found is None and end is not None and end.kind in ("grazing", "fall") and end.event:
+        # the followed cycle itself has this event below the branch's end
+        failed.status = BY_NAME[end.event].status
+        failed.near_event = 0
+    return failed
 
 
 def shoot(P, params: ModelParams, guess=None, method="newton", control=None, tol=None,
@@ -732,6 +788,8 @@ def shoot(P, params: ModelParams, guess=None, method="newton", control=None, tol
         near, hist, exact_at = out.near_event, out.history, out.exact
     else:
         x, res, status, it = nelder_mead(P, x0, tol=1e-10 if tol is None else tol)
+        if status != st.OK:
+            near = P(x)[1]
     result = OrbitResult(model=m.name, omega=P.omega, params=params, state=x,
                          state_names=m.state_names, residual=res, multipliers=np.array([]),
                          status=status, iterations=it, method=label or method, control=control,
@@ -769,4 +827,4 @@ def shoot(P, params: ModelParams, guess=None, method="newton", control=None, tol
 # The model layer seeds expensive initial states (extended model) with these;
 # it may not import this module, so the tools are handed down.
 register_shooting(MapContext=MapContext, newton=newton, settle=settle,
-                  periodic_orbit=periodic_orbit)
+                  periodic_orbit=functools.partial(periodic_orbit, continuation=False))

@@ -1020,6 +1020,47 @@ def min_stride_frequency(params: ModelParams, model="fixed_hip", control=None,
                               first.omega_low, lowest.omega_low, end)
 
 
+def follow_to(params: ModelParams, model, omega: float, control=None, rtol=None, atol=None):
+    """The followed branch's cycle at ``omega``, by the search's own continuation.
+
+    The branch :func:`min_stride_frequency` follows (same start, at the top of the
+    default scan, and same steps) is walked from its first orbit to ``omega``.
+    Returns ``(orbit, end, start)``: the orbit at ``omega`` (``None`` when the
+    branch ends first), the :class:`Edge` that ended the walk there, and the
+    frequency the walk started from (``nan`` when no start converged).
+    :func:`frontal.periodic_orbit` calls this when its default start finds no cycle.
+    """
+    model = get_model(model)
+    omega = float(omega)
+    top_default = default_omega_max(params)
+    hi = max(top_default, omega)
+    lo = min(omega, 0.2 * top_default)
+    step = top_default / 60
+    base = ContinuationSettings(omega_max=hi, omega_min=lo, step=step,
+                                step_min=min(0.01 / 8, step))
+    kw = {"control": control, "describe_orbit": False}
+    if rtol is not None:
+        kw["rtol"] = rtol
+    if atol is not None:
+        kw["atol"] = atol
+    br = _Branch(params, model, control, base, kw, None)
+    top = br.first_orbit()
+    if top is None:
+        return None, None, math.nan
+    if abs(top.omega - omega) <= 1e-12:
+        return top, None, top.omega
+    import dataclasses
+
+    if top.omega > omega:
+        br.s = dataclasses.replace(base, omega_min=omega)
+        end = br.walk([top], -1)
+    else:
+        br.s = dataclasses.replace(base, omega_max=omega)
+        end = br.walk([top], +1)
+    hit = [r for r in br.acc if abs(r.omega - omega) <= 1e-9]
+    return (hit[-1] if hit else None), end, top.omega
+
+
 def has_stable_cycle(params: ModelParams, model="fixed_hip", control=None, omega_max=None,
                      omega_min=None, step=None, rtol=None, atol=None, orbit_fn=None,
                      **_ignored) -> bool:

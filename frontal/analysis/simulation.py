@@ -184,6 +184,12 @@ __all__ = ["simulate", "Trajectory", "MAX_STEPS"]
 
 def simulate_orbit(orbit, strides: float = 3, **kw) -> Trajectory:
     """Simulate ``strides`` strides from the section state of ``orbit`` (an
-    :class:`frontal.analysis.orbits.OrbitResult`), with its model, frequency and control."""
+    :class:`frontal.analysis.orbits.OrbitResult`), with its model, frequency and control.
+
+    Refuses (``ValueError``) an orbit that is not a walking cycle (``exists`` False): its
+    state is where a solve stopped, not a cycle."""
+    if not orbit.exists:
+        raise ValueError(f"orbit must be a walking cycle; at {orbit.omega:.4g} rad/s "
+                         f"({orbit.model}) there is none: {orbit.reason}")
     return simulate(orbit.params, orbit.model, orbit.omega, state=orbit.state,
                     strides=strides, control=orbit.control, **kw)

@@ -219,6 +219,28 @@ def animate(traj, frames=40, interval=60, figsize=(10.0, 5.0), dpi=80, zoom=True
     return anim
 
 
+def cycle_panel(ax, orbit, strides=1):
+    """One stride of a walking cycle: torso lateral position and swing-foot height (cm)
+    over t / T, titled with the model, omega_s and the largest |mu|.
+
+    Refuses (``ValueError``) an orbit that is not a walking cycle, and a run from its
+    state that does not complete the strides."""
+    from ..analysis.simulation import simulate_orbit
+
+    tr = simulate_orbit(orbit, strides=strides)
+    if tr.status != 0 or not np.isfinite(orbit.max_multiplier):
+        raise ValueError(f"the run from the {orbit.model} cycle at {orbit.omega:.4g} rad/s "
+                         f"did not complete {strides} stride(s): {tr.reason}")
+    period = 2 * np.pi / orbit.omega
+    ax.plot(tr.t / period, tr.points["torso"][:, 0] * 100, label="torso x")
+    ax.plot(tr.t / period, tr.points["swing_foot"][:, 1] * 100, label="swing foot height")
+    ax.set_title(f"{MODEL_LABELS.get(orbit.model, orbit.model)}, $\\omega_s$ = "
+                 f"{orbit.omega:.1f} rad/s, |μ| = {orbit.max_multiplier:.3f}", fontsize=9)
+    ax.set_xlabel("time t / stride period T (−)")
+    ax.grid(alpha=0.3)
+    return ax
+
+
 def multiplier_plot(ax, branches, models=("fixed_hip", "fixed_ankle")):
     """Largest |multiplier| against stride frequency along each model's branch."""
     for m in models:
