@@ -61,7 +61,7 @@ def test_grazing_edge_agrees_with_bisection_of_the_map_status(ankle_edge):
         y, s = ctx(x)
         return s == 0 and np.max(np.abs(y - x)) < 1e-7
 
-    lo, hi = r.omega - 0.2, r.omega
+    lo, hi = r.omega - 0.2, r.orbit.omega  # the stable side of the located edge
     assert exists(hi) and not exists(lo)
     while hi - lo > 1e-3:
         mid = 0.5 * (lo + hi)
@@ -360,7 +360,8 @@ def test_summary_lists_every_special_point(hip_edge):
     text = hip_edge.summary()
     assert text.count("flip") >= 2 and "grazing" in text
     coarse = 1 if len(hip_edge.unresolved) else 0  # a line for the coarse steps, if any
-    assert len(text.splitlines()) == len(hip_edge.special_points) + 3 + coarse
+    assert len(text.splitlines()) == len(hip_edge.special_points) + 4 + coarse
+    assert "resolves: scanned down to" in text
     assert ("coarser than the branch's curves" in text) == bool(coarse)
 
 
@@ -420,8 +421,11 @@ def test_multiplier_step_grows_only_far_from_a_crossing():
                              max_step=2.0)
     # far below 1 and flat: the largest step
     assert multiplier_step([20.5, 20.0], [0.50, 0.50], s) == 2.0
-    # a slope that would reach 1 within two steps: no growth
-    assert multiplier_step([20.5, 20.0], [0.70, 0.80], s) == 0.5
+    # a slope that would reach 1 within two steps: shorter than the step, so a band or
+    # gap near the crossing is not stepped over (never below the stated width)
+    assert multiplier_step([20.5, 20.0], [0.70, 0.80], s) == pytest.approx(
+        STEP_SAFETY * 0.2 / 0.2)
+    assert multiplier_step([20.5, 20.0], [0.98, 0.999], s) == s.gap_width == 0.04
     # in between: the step that changes m by STEP_SAFETY of its distance from 1
     h = multiplier_step([20.5, 20.0], [0.60, 0.65], s)
     assert h == pytest.approx(STEP_SAFETY * 0.35 / 0.1)
@@ -488,17 +492,45 @@ def test_benchmark_fixed_hip_steps_are_resolved_after_refinement(hip_edge):
     assert (r.branch.route == "refine").any()
 
 
-def test_refinement_recovers_the_band_a_coarse_walk_steps_over():
-    """max_step = 4 step walks over the extended benchmark's unstable sliver near
-    16.2 rad/s (two bands); refining the steps coarser than the curves finds it again."""
-    from frontal.dynamics.validation import default_omega_max
+def _middle_gap(r):
+    """The extended benchmark's unstable sliver between its two lower bands: (upper band's
+    lower edge, lower band's upper edge), or ``None`` when the bands run together."""
+    low = [b for b in r.bands if b.omega_high < 25.0]
+    if len(low) != 2:
+        return None
+    return low[0].omega_low, low[1].omega_high
 
-    step = default_omega_max(BENCHMARK) / 60
+
+BENCH_STEP = 36.080484262956645 / 60  # the default step at the benchmark (omega_max / 60)
+
+
+@pytest.mark.parametrize("kw", [{}, {"max_step": 4 * BENCH_STEP}, {"step": 0.3}, {"step": 0.4},
+                                {"step": 0.5}, {"step": 0.8}, {"rtol": 1e-9}, {"rtol": 1e-11}],
+                         ids=lambda kw: ",".join(f"{k}={v:.3g}" for k, v in kw.items()) or "default")
+def test_two_bands_close_together_stay_separate(kw):
+    """The extended benchmark's middle band [16.21, 24.40] and lowest band [14.34, 16.14] are
+    0.07 rad/s apart (the multiplier above 1 between them). Before the steps shrank where a
+    curve nears its threshold, steps of 0.4, 0.8 or max_step = 4 step walked over the gap
+    and merged the bands; now they stay separate, with the same edges, at every step and
+    tolerance."""
+    r = min_stride_frequency(BENCHMARK, "extended", **kw)
+    gap = _middle_gap(r)
+    assert gap is not None, r.summary()
+    lo_of_upper, hi_of_lower = gap
+    assert 16.18 < lo_of_upper < 16.24 and 16.12 < hi_of_lower < 16.17, r.summary()
+    assert lo_of_upper - hi_of_lower > r.width  # the gap is wider than the stated width
+    assert r.width == pytest.approx(0.04)
+    assert abs(r.omega - 14.345) < 0.01
+
+
+def test_refinement_keeps_the_bands_of_the_walk():
+    """``refine=True`` halves the steps coarser than the curves: the bands the walk found
+    (three on the extended benchmark) stay, with the same omega_s,min."""
+    step = BENCH_STEP
     coarse = min_stride_frequency(BENCHMARK, "extended", max_step=4 * step)
     fine = min_stride_frequency(BENCHMARK, "extended", max_step=4 * step, refine=True)
-    assert coarse.n_bands == 2
-    assert len(coarse.unresolved) > 0
-    assert fine.n_bands == 3
+    assert coarse.n_bands == fine.n_bands == 3
+    assert len(fine.unresolved) <= len(coarse.unresolved)
     lows = sorted(b.omega_low for b in fine.bands)
     assert 16.1 < lows[1] < 16.3
     assert abs(fine.omega - coarse.omega) <= 0.01
@@ -574,26 +606,25 @@ def test_a_branch_end_explained_by_its_event_is_named_without_other_routes(hip_e
 def test_an_edge_where_the_stable_cycle_is_lost_is_named_by_its_vanishing_margin():
     """The extended benchmark's middle band ends near 16.21 rad/s where the trailing
     leg's force dip in double support reaches zero: liftoff jumps to the dip, and no
-    orbit is found just below. The edge is put between the band's last orbit and the
-    first failure, to the resolution, and named by that margin."""
+    orbit is found just below (the multiplier shoots up in the last 1e-3 rad/s before).
+    The edge is located to the resolution and named by that margin; the walk steps across
+    the short gap without an orbit onto the cycle that lifts off at the dip."""
     r = min_stride_frequency(BENCHMARK, "extended")
-    lost = [e for e in r.special_points if "no_orbit_found" in e.evidence]
-    assert lost, r.summary()
-    e = lost[0]
-    assert e.kind == "grazing" and e.event == "trailing_force_dip"
+    band = next(b for b in r.bands if 16.1 < b.omega_low < 16.3)
+    e = band.lower
+    assert e.kind == "grazing" and e.event == "trailing_force_dip", r.summary()
     assert e.precision <= 0.01 and e.bracket[0] <= e.omega <= e.bracket[1]
     assert e.value == e.evidence["margin_last"] > 0  # the margin, not the multiplier beyond
-    assert any(e.bracket[0] - 1e-9 <= f <= e.bracket[1] + 1e-9 for f in e.evidence["no_orbit_found"])
     # the band above ends there, at a stable orbit with almost no dip force left
-    band = next(b for b in r.bands if b.lower is e)
     assert band.low_orbit.stable and abs(band.low_orbit.omega - e.bracket[1]) < 1e-9
     assert band.omega_low == e.omega  # the band's edge is the located one
     assert 0 < band.low_orbit.margins["trailing_force_dip"].value < 0.01 * 9.81
-    # continuation from the band's last orbit loses the cycle within the bracket
-    lost_at = periodic_orbit(BENCHMARK, "extended", e.bracket[0], guess=band.low_orbit.state,
-                             describe_orbit=False)
+    # continuation from the band's last orbit loses the cycle just below the bracket
+    lost_at = periodic_orbit(BENCHMARK, "extended", e.bracket[0] - 0.01,
+                             guess=band.low_orbit.state, describe_orbit=False)
     assert not lost_at.exists
-    # the edge is a special point between the bands, and the lowest band is unaffected
+    # the walk went on beyond the gap (a hop), and the lowest band is unaffected
+    assert (r.branch.route == "hop").any()
     assert r.bands[-1].upper.kind == "torus" and r.bands[-1].omega_high < e.bracket[0]
 
 

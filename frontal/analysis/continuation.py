@@ -66,6 +66,11 @@ class ContinuationSettings:
         Cap on orbit solves, so no search can run away.
     fold_window : float
         |mu - 1| below which a failing step is retried by pseudo-arclength.
+    width : float
+        The narrowest stable band or unstable gap the walk is built to find
+        (rad/s): where the largest multiplier or an event margin approaches its
+        threshold, the steps shrink (:func:`curve_step`) but never below
+        ``min(width, step)``.
     """
 
     omega_max: float
@@ -77,9 +82,16 @@ class ContinuationSettings:
     max_points: int = 3000
     fold_window: float = 0.2
     max_step: float | None = None
+    width: float = 0.04
+
+    @property
+    def gap_width(self) -> float:
+        """The shortest step the walk takes where a curve nears its threshold (rad/s)."""
+        return min(self.width, self.step)
 
     def __post_init__(self):
-        for name in ("omega_max", "omega_min", "step", "step_min", "resolution", "fold_window"):
+        for name in ("omega_max", "omega_min", "step", "step_min", "resolution", "fold_window",
+                     "width"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
@@ -93,6 +105,8 @@ class ContinuationSettings:
                                  f"got {v!r}")
         if self.step_min > self.step:
             raise ValueError(f"step_min must be <= step, got {self.step_min!r} > {self.step!r}")
+        if self.step_min > self.width:
+            raise ValueError(f"width must be >= step_min ({self.step_min!r}), got {self.width!r}")
         if self.step_min > self.resolution:
             raise ValueError(f"step_min must be <= resolution ({self.resolution!r}), "
                              f"got {self.step_min!r}")
@@ -106,39 +120,54 @@ STEP_SAFETY = 0.25
 """A step may change the largest multiplier by at most this fraction of its distance from 1."""
 
 
+def curve_step(omegas, values, threshold=0.0) -> float:
+    """Largest step over which a sampled curve cannot cover :data:`STEP_SAFETY` of its
+    distance from ``threshold`` (rad/s; ``inf`` for a flat curve).
+
+    ``omegas``, ``values``: the last accepted orbits of a walk (at least two, most
+    recent last). The change over a step h is predicted from the slope of the last
+    two orbits plus the curvature seen over the last three:
+    slope h + curv h^2 / 2 <= STEP_SAFETY |v - threshold|. ``nan`` when the curve
+    is missing at the last two orbits.
+    """
+    w1, w0 = omegas[-1], omegas[-2]
+    v1, v0 = values[-1] - threshold, values[-2] - threshold
+    if not (math.isfinite(v1) and math.isfinite(v0)) or w1 == w0:
+        return math.nan
+    slope = abs((v1 - v0) / (w1 - w0))
+    curv = 0.0
+    if len(omegas) >= 3 and math.isfinite(values[-3]) and omegas[-3] != w0:
+        s1 = (v1 - v0) / (w1 - w0)
+        s0 = (v0 - (values[-3] - threshold)) / (w0 - omegas[-3])
+        curv = abs(s1 - s0) / abs(0.5 * (w1 - omegas[-3]))
+    budget = STEP_SAFETY * abs(v1)
+    if curv > 0:
+        return (-slope + math.sqrt(slope * slope + 2.0 * curv * budget)) / curv
+    return budget / slope if slope > 0 else math.inf
+
+
 def multiplier_step(omegas, mus, settings: "ContinuationSettings") -> float:
     """Largest next step allowed by the largest-multiplier curve m(omega) = max|mu|.
 
     ``omegas``, ``mus``: the last accepted orbits of a walk (at least two,
-    most recent last). Far from a stability change the step may grow up to
-    ``settings.max_step``: as long as the change of m predicted over the step
-    (linear, plus the curvature seen over the last three orbits) stays below
-    :data:`STEP_SAFETY` times m's distance from 1, a crossing of 1 (and with it
-    a narrow stable or unstable band) cannot hide between two orbits unless m
-    bends much more sharply than anywhere seen before. Near a crossing, or
-    with too little history, the step is ``settings.step``.
+    most recent last). The step is :func:`curve_step` for m against 1: as long
+    as the change of m predicted over the step (linear, plus the curvature seen
+    over the last three orbits) stays below :data:`STEP_SAFETY` times m's
+    distance from 1, a crossing of 1 (and with it a narrow stable or unstable
+    band) cannot hide between two orbits unless m bends much more sharply than
+    anywhere seen before. It is at most ``settings.step`` (``settings.max_step``
+    when given: far from 1 the steps grow) and at least ``settings.gap_width``
+    (near 1, where m approaches it fast, the steps shrink to that width). With
+    too little history, the step is ``settings.step``.
     """
     s = settings
-    if s.max_step is None or s.max_step <= s.step or len(omegas) < 2:
+    if len(omegas) < 2:
         return s.step
-    w1, w0 = omegas[-1], omegas[-2]
-    m1, m0 = mus[-1], mus[-2]
-    if not (math.isfinite(m1) and math.isfinite(m0)) or w1 == w0:
+    top = s.max_step if s.max_step is not None and s.max_step > s.step else s.step
+    h = curve_step(omegas, mus, 1.0)
+    if math.isnan(h):
         return s.step
-    dist = abs(m1 - 1.0)
-    slope = abs((m1 - m0) / (w1 - w0))
-    curv = 0.0
-    if len(omegas) >= 3 and math.isfinite(mus[-3]) and omegas[-3] != w0:
-        s1 = (m1 - m0) / (w1 - w0)
-        s0 = (m0 - mus[-3]) / (w0 - omegas[-3])
-        curv = abs(s1 - s0) / abs(0.5 * (w1 - omegas[-3]))
-    # largest h with slope h + curv h^2 / 2 <= STEP_SAFETY dist
-    budget = STEP_SAFETY * dist
-    if curv > 0:
-        h = (-slope + math.sqrt(slope * slope + 2.0 * curv * budget)) / curv
-    else:
-        h = budget / slope if slope > 0 else math.inf
-    return min(max(h, s.step), s.max_step)
+    return min(max(h, s.gap_width), top)
 
 
 def extrapolate(omegas, values, om):

@@ -38,8 +38,8 @@ from . import margins as mg
 from ..dynamics import status as st
 from ..dynamics import validation
 from ..dynamics.validation import default_omega_max  # noqa: F401  (re-exported)
-from .continuation import (Band, ContinuationSettings, Edge, arclength, extrapolate,
-                           multiplier_step, resolution_ratios)
+from .continuation import (Band, ContinuationSettings, Edge, arclength, curve_step,
+                           extrapolate, multiplier_step, resolution_ratios)
 from ..dynamics.models import get_model
 from .orbits import MapContext, OrbitResult, multiplier_kind, periodic_orbit, shoot
 from ..dynamics.params import ModelParams
@@ -92,6 +92,25 @@ class MinFrequencyResult:
     branch : pandas.DataFrame
         Every solve (accepted and rejected): omega, max_multiplier, stable,
         status, reason, dominant, route, accepted and the event margins.
+
+    What the search resolves (numbers, rad/s):
+
+    omega_min_scan : float
+        The bottom of the scan asked for (the walk stops there at the latest).
+    lowest_scanned : float
+        The lowest frequency at which the followed branch was solved: below it
+        nothing is known (the branch ended above ``omega_min_scan``, or reached it).
+    resolution : float
+        Width to which every stability edge is bracketed.
+    width : float
+        The narrowest stable band or unstable gap the walk is built to find:
+        where the largest multiplier or an event margin nears its threshold the
+        steps shrink to this width (:func:`frontal.analysis.continuation.curve_step`),
+        and a gap without an orbit narrower than ``step`` at a grazing end is
+        stepped across. A band or gap at least this wide is found unless its
+        curves bend much more sharply than anywhere the orbits around it show.
+    step, max_step : float
+        The walk's nominal and largest step.
     """
 
     model: str
@@ -113,6 +132,12 @@ class MinFrequencyResult:
     omega_first_band: float = math.nan
     omega_lowest_band: float = math.nan
     branch_end: Edge | None = None
+    omega_min_scan: float = math.nan
+    lowest_scanned: float = math.nan
+    resolution: float = math.nan
+    width: float = math.nan
+    step: float = math.nan
+    max_step: float = math.nan
 
     @property
     def omega_hz(self) -> float:
@@ -173,6 +198,10 @@ class MinFrequencyResult:
             lines.append(f"  {e.kind:<14s} omega = {e.omega:9.4f} rad/s  bracket "
                          f"[{e.bracket[0]:.4f}, {e.bracket[1]:.4f}]  value {e.value:.4g}{ev}")
         lines.append(f"  bands: {self.bands_text() or 'none'}")
+        lines.append(f"  resolves: scanned down to {self.lowest_scanned:.4f} rad/s (scan bottom "
+                     f"{self.omega_min_scan:.4f}); edges to {self.resolution:.3g} rad/s; bands "
+                     f"and gaps from {self.width:.3g} rad/s wide (steps {self.width:.3g} to "
+                     f"{self.max_step:.3g} rad/s)")
         u = self.unresolved
         if len(u):
             w = u.loc[u.resolution.idxmax()]
@@ -195,7 +224,10 @@ class MinFrequencyResult:
              "omega_min_lowest_band": self.omega_lowest_band, "bands": self.bands_text(),
              "branch_end": self.branch_end.kind if self.branch_end else "",
              "branch_end_event": (self.branch_end.event or "") if self.branch_end else "",
-             "branch_end_omega": self.branch_end.omega if self.branch_end else math.nan}
+             "branch_end_omega": self.branch_end.omega if self.branch_end else math.nan,
+             "omega_min_scan": self.omega_min_scan, "lowest_scanned": self.lowest_scanned,
+             "resolution": self.resolution, "width": self.width, "step": self.step,
+             "max_step": self.max_step}
         e = self.edge or Edge("scan_limit", math.nan)
         d.update(e.to_dict() if self.edge else {k: (math.nan if "omega" in k or "value" in k
                                                      or "precision" in k else "")
@@ -262,6 +294,11 @@ def _kind(mu) -> str:
     k = multiplier_kind(mu)
     return "torus" if k == "complex" else k
 
+
+EDGE_GRAZING_REL = 1e-3
+"""A stability edge whose stable side has a margin below this fraction of its scale is named
+by that margin (grazing): the multiplier leaves the unit circle because the event is met
+there (on the extended benchmark, 3e-5 of m g at the middle band's lower edge)."""
 
 MAX_JUMPS = 4
 """Steps per walk shortened to land just before a margin's predicted zero."""
@@ -463,6 +500,22 @@ class _Branch:
                 best = dist
         return best
 
+    def margin_step(self, seq):
+        """Largest next step allowed by the event margins (rad/s): for each margin at the
+        last orbits, :func:`frontal.analysis.continuation.curve_step` against 0, at least
+        ``gap_width``; ``inf`` when no margin limits it."""
+        if len(seq) < 2:
+            return math.inf
+        names = set(seq[-1].margins or {}) & set(seq[-2].margins or {})
+        om = [r.omega for r in seq]
+        h = math.inf
+        for n in names:
+            v = [r.margins[n].value if r.margins and n in r.margins else math.nan for r in seq]
+            hn = curve_step(om, v, 0.0)
+            if math.isfinite(hn):
+                h = min(h, hn)
+        return max(h, self.s.gap_width)
+
     def walk(self, seq, direction=-1):
         """Continue from ``seq[-1]`` in ``direction`` (-1 down, +1 up); the Edge that ends it."""
         s = self.s
@@ -487,8 +540,9 @@ class _Branch:
                 seq.append(r)
                 if self.until_stable and r.stable:
                     return None
-                cap = multiplier_step([x.omega for x in seq[-3:]],
-                                      [x.max_multiplier for x in seq[-3:]], s)
+                cap = min(multiplier_step([x.omega for x in seq[-3:]],
+                                          [x.max_multiplier for x in seq[-3:]], s),
+                          self.margin_step(seq[-3:]))
                 h = min(cap, 1.6 * h)
                 continue
             self.rows.append(_row(r, "predictor", False))
@@ -497,13 +551,21 @@ class _Branch:
                 continue
             hist = [("predictor", r.history, r.near_event)]
             graze = self.explained_end(last, r)
+            near = [r.near_event]
+            if graze is None:
+                r2, route, hist = self.retry(om, last, hist)
+                if r2 is None:
+                    graze = self.vanishing_margin(last, hist)
+                    near = [x[2] for x in hist if x[2]]
             if graze is not None:
-                return self.grazing(seq, om, graze, [r.near_event])
-            r2, route, hist = self.retry(om, last, hist)
+                end = self.grazing(seq, om, graze, near)
+                r2 = self.hop(seq, om, direction) if end.kind == "grazing" else None
+                if r2 is None:
+                    return end
+                seq[:] = [r2]  # the cycle beyond the gap: a new predictor sequence
+                h = s.step
+                continue
             if r2 is None:
-                graze = self.vanishing_margin(last, hist)
-                if graze is not None:
-                    return self.grazing(seq, om, graze, [x[2] for x in hist if x[2]])
                 r2, route, hist = self.retry(om, last, hist, expensive=True)
             if r2 is not None:
                 self.accept(r2, route)
@@ -513,6 +575,35 @@ class _Branch:
         last = seq[-1]
         return Edge("solver_failure", last.omega, (last.omega, last.omega),
                     evidence={"note": "solve cap reached"}, history=[])
+
+    def hop(self, seq, om_fail, direction):
+        """Across a grazing end: the cycle beyond a gap narrower than the step, or ``None``.
+
+        Where a margin vanishes and the contact sequence changes (e.g. liftoff jumps
+        to the trailing leg's force dip), the cycle can continue beyond a short
+        frequency gap without an orbit. Solves at 2, 4, 8, ... times ``gap_width``
+        beyond the failure (and at ``step``), from the predictor through the last
+        orbits; the first that converges is accepted (route ``hop``) and the walk
+        goes on from it. The gap itself becomes an edge between the two sides
+        (:meth:`locate_edge`).
+        """
+        s = self.s
+        bound = s.omega_min if direction < 0 else s.omega_max
+        ds, d = [], 2 * s.gap_width
+        while d < s.step:
+            ds.append(d)
+            d *= 2
+        ds.append(s.step)
+        for d in ds:
+            om = om_fail + direction * d
+            if (om - bound) * direction > 1e-12:
+                break
+            r = self.solve(om, self.predictor(seq, om), self.chord(seq, om), rate=_rate(seq[-1]))
+            if r.exists:
+                self.accept(r, "hop")
+                return r
+            self.rows.append(_row(r, "hop", False))
+        return None
 
     # ------------------------------------------------------------ naming the end
     def explained_end(self, last, r):
@@ -749,9 +840,19 @@ class _Branch:
         ma, mb = a.max_multiplier, b.max_multiplier
         om = a.omega + (1.0 - ma) * (b.omega - a.omega) / (mb - ma) if mb != ma else a.omega
         om = min(max(om, b.omega), a.omega)
-        return Edge(kind, om, (b.omega, a.omega),
-                    evidence={"mu_stable": _dominant(sta), "mu_unstable": _dominant(uns),
-                              "mu_above": _dominant(a), "mu_below": _dominant(b)},
+        ev = {"mu_stable": _dominant(sta), "mu_unstable": _dominant(uns),
+              "mu_above": _dominant(a), "mu_below": _dominant(b)}
+        name = self.vanishing_margin(sta, [])
+        if name is not None and sta.margins[name].value > EDGE_GRAZING_REL * self.scales.get(name, 1.0):
+            name = None
+        if name is not None:
+            # the multiplier leaves the unit circle where an event margin vanishes (within
+            # the bracket's width): the edge is that grazing, whichever multiplier the
+            # last unstable orbit shows
+            ev.update(margin_last=sta.margins[name].value, margin_unit=sta.margins[name].unit)
+            return Edge(_margin_kind(name), om, (b.omega, a.omega), event=name, evidence=ev,
+                        precision=a.omega - b.omega), sta
+        return Edge(kind, om, (b.omega, a.omega), evidence=ev,
                     precision=a.omega - b.omega), sta
 
     def _narrow(self, r, a, b, fails):
@@ -923,7 +1024,8 @@ def _reason(edge: Edge) -> str:
 def min_stride_frequency(params: ModelParams, model="fixed_hip", control=None,
                          omega_max=None, omega_min=None, step=None, resolution=0.01,
                          rtol=None, atol=None, orbit_fn=None, rule="lowest", step_min=None,
-                         max_points=3000, max_step=None, refine=False) -> MinFrequencyResult:
+                         max_points=3000, max_step=None, refine=False,
+                         width=None) -> MinFrequencyResult:
     """Minimum stride frequency omega_s,min for a stable symmetric cycle.
 
     Parameters
@@ -956,6 +1058,11 @@ def min_stride_frequency(params: ModelParams, model="fixed_hip", control=None,
         ``step`` that the walk stepped over is found where the curves show it.
     resolution : float
         Width to which stability edges are bracketed (rad/s), default 0.01.
+    width : float, optional
+        The narrowest stable band or unstable gap to find (rad/s): the shortest
+        step where the largest multiplier or a margin nears its threshold;
+        default ``4 x resolution``, at most ``step`` (see
+        :attr:`MinFrequencyResult.width`).
     step_min : float, optional
         Step floor (rad/s) to which a branch end is located; default
         ``resolution / 8``.
@@ -982,9 +1089,12 @@ def min_stride_frequency(params: ModelParams, model="fixed_hip", control=None,
                                                                 "step", "resolution"))
     step_min = min(resolution / 8, step) if step_min is None else float(step_min)
     max_step = opts.get("max_step", step)
+    width = 4 * float(resolution) if width is None else \
+        validation.number("width", width, 0, None, lo_open=True)
     settings = ContinuationSettings(omega_max=omega_max, omega_min=omega_min, step=step,
                                     step_min=step_min, resolution=float(resolution), rule=rule,
-                                    max_points=int(max_points), max_step=float(max_step))
+                                    max_points=int(max_points), max_step=float(max_step),
+                                    width=width)
     kw = {"control": control, "describe_orbit": False}
     if rtol is not None:
         kw["rtol"] = rtol
@@ -996,6 +1106,9 @@ def min_stride_frequency(params: ModelParams, model="fixed_hip", control=None,
     branch = pd.DataFrame(br.rows)
     if len(branch):
         branch = branch.sort_values("omega", ascending=False, ignore_index=True)
+    scope = {"omega_min_scan": omega_min, "resolution": float(resolution),
+             "width": settings.gap_width, "step": step, "max_step": float(max_step),
+             "lowest_scanned": float(branch.omega.min()) if len(branch) else math.nan}
     first = bands[0] if bands else None
     lowest = bands[-1] if bands else None
     chosen = lowest if rule == "lowest" else first
@@ -1003,7 +1116,7 @@ def min_stride_frequency(params: ModelParams, model="fixed_hip", control=None,
         return MinFrequencyResult(model.name, params, math.nan, (math.nan, math.nan), "none",
                                   _reason(None), None, math.nan, omega_max, branch, control,
                                   br.nmaps, None, [], br.special, rule, math.nan, math.nan,
-                                  end)
+                                  end, **scope)
     hi = chosen.low_orbit
     e = chosen.lower
     bracket = (e.bracket[0], hi.omega) if e.kind != "scan_limit" else (omega_min, hi.omega)
@@ -1017,7 +1130,7 @@ def min_stride_frequency(params: ModelParams, model="fixed_hip", control=None,
     return MinFrequencyResult(model.name, params, chosen.omega_low, bracket,
                               CROSSING[e.kind], _reason(e), hi, upper, omega_max, branch,
                               control, br.nmaps, e, bands, br.special, rule,
-                              first.omega_low, lowest.omega_low, end)
+                              first.omega_low, lowest.omega_low, end, **scope)
 
 
 def follow_to(params: ModelParams, model, omega: float, control=None, rtol=None, atol=None):
