@@ -89,3 +89,18 @@ def test_plots_refuse_an_orbit_that_is_not_a_cycle():
         assert "nan" not in ax.get_title() and len(ax.lines) == 2
     finally:
         plt.close(fig)
+
+
+@pytest.mark.parametrize("model,omega", [("extended", 17.0), ("extended", 20.0),
+                                         ("fixed_hip", 20.0), ("fixed_ankle", 15.0)])
+def test_fd_jacobian_agrees_with_the_variational_one_within_its_reported_error(model, omega):
+    """jacobian="fd" chooses its steps from the map's noise and reports its error: the
+    variational DP (exact to the integrator tolerance) lies within it, and so does the
+    dominant multiplier. At the fixed step of 5e-4 the extended DP was off by 1.7e-2."""
+    v = periodic_orbit(BENCHMARK, model, omega, describe_orbit=False)
+    f = periodic_orbit(BENCHMARK, model, omega, guess=v.state, jacobian="fd",
+                       describe_orbit=False)
+    assert math.isnan(v.jacobian_error) and math.isfinite(f.jacobian_error)
+    assert np.max(np.abs(f.jacobian - v.jacobian)) <= f.jacobian_error
+    assert f.jacobian_error < 1e-4
+    assert abs(f.max_multiplier - v.max_multiplier) <= f.multiplier_error

@@ -178,6 +178,11 @@ class OrbitResult:
         When the solve failed: the status most of its rejected trial points
         and probes had (e.g. flight), 0 when none was an event. Tells
         "an event is near" from "no orbit found".
+    jacobian_error, multiplier_error : float
+        When DP came from finite differences: the estimated error of its
+        entries (largest) and of its eigenvalues (first-order bound), see
+        :func:`jacobian_fd_from_noise`; ``nan`` for the variational DP (exact to
+        the integrator's tolerance).
     continued_from : float
         When the orbit was found (or lost) by continuation from another stride
         frequency because the default start did not converge (see
@@ -205,6 +210,8 @@ class OrbitResult:
     near_event: int = 0
     history: list = field(default_factory=list)
     continued_from: float = math.nan
+    jacobian_error: float = math.nan
+    multiplier_error: float = math.nan
 
     @property
     def reason(self) -> str:
@@ -361,15 +368,15 @@ def _variational(ctx: "MapContext", x, record):
     return out[0][:n].copy(), status, J, flow
 
 
-def _fd_steps(x):
-    return FD_STEP * np.maximum(1.0, np.abs(x))
+def _fd_steps(x, step=None):
+    return (FD_STEP if step is None else np.asarray(step, float)) * np.maximum(1.0, np.abs(x))
 
 
 class ProbeFailure(float):
     """Marker for a Jacobian that could not be formed: carries the probes' status."""
 
 
-def jacobian_fd(P, x, central=True, fx=None, report=False):
+def jacobian_fd(P, x, central=True, fx=None, report=False, step=None):
     """Finite-difference Jacobian of the map ``P`` at ``x``.
 
     A probe whose half stride is not a walking step (it crossed an event:
@@ -378,12 +385,13 @@ def jacobian_fd(P, x, central=True, fx=None, report=False):
     one on the side that stays inside the event margin. Returns ``J``, or
     ``None`` when some column cannot be formed; with ``report=True``
     returns ``(J or None, status)``, ``status`` being the failing probes'
-    status (0 when ``J`` was formed).
+    status (0 when ``J`` was formed). ``step``: the relative step (a number,
+    or one per column), default :data:`FD_STEP`.
     """
     x = np.asarray(x, dtype=float)
     n = x.size
     J = np.empty((n, n))
-    hs = _fd_steps(x)
+    hs = _fd_steps(x, step) * np.ones(n)
     bad = 0
     if fx is None:
         fx, s = P(x)
@@ -422,6 +430,69 @@ def jacobian_fd(P, x, central=True, fx=None, report=False):
             return (None, int(bad) or st.NO_CONVERGENCE) if report else None
         J[:, i] = col
     return (J, 0) if report else J
+
+
+FD_STEP_RANGE = (1e-6, 4e-3)
+"""Relative steps :func:`jacobian_fd_from_noise` may choose (a step outside would measure the
+integrator's noise, or reach across the nearest event)."""
+
+
+def jacobian_fd_from_noise(P, x, fx=None):
+    """Central-difference DP at ``x`` with each column's step chosen from the map's noise.
+
+    A central difference at step h has a truncation error C h^2 and a noise error
+    eps / h, eps the map's noise (:func:`map_noise`, as in the Newton stop). C is
+    estimated per column from the differences at :data:`FD_STEP` and half of it
+    (Richardson: their difference is 3/4 C h^2); the step minimising C h^2 + eps / h,
+    h = (eps / 2C)^(1/3) (within :data:`FD_STEP_RANGE`), is taken and the error
+    estimated there. Returns ``(J or None, status, err)``, ``err`` the estimated
+    error of each column of ``J`` (its largest entry), ``nan`` when ``J`` is None.
+    """
+    x = np.asarray(x, dtype=float)
+    n = x.size
+    J1, s1 = jacobian_fd(P, x, central=True, fx=fx, report=True)
+    if J1 is None:
+        return None, s1, np.full(n, np.nan)
+    J2, s2 = jacobian_fd(P, x, central=True, fx=fx, report=True, step=0.5 * FD_STEP)
+    if J2 is None:
+        return J1, 0, np.full(n, np.nan)
+    scale = np.maximum(1.0, np.abs(x))
+    h1 = FD_STEP * scale
+    eps = map_noise(P, x)
+    # truncation constant per column (in absolute steps), from the Richardson difference
+    C = np.max(np.abs(J1 - J2), axis=0) * 4.0 / 3.0 / h1 ** 2
+    lo, hi = FD_STEP_RANGE
+    with np.errstate(divide="ignore"):
+        h = np.where(C > 0, np.cbrt(eps / (2.0 * np.where(C > 0, C, 1.0))), hi * scale)
+    rel = np.clip(h / scale, lo, hi)
+    err2 = C * (0.5 * h1) ** 2 + eps / (0.5 * h1)
+    if np.all(np.abs(np.log(rel / (0.5 * FD_STEP))) < math.log(1.5)):
+        return J2, 0, err2  # the half step is as good as the chosen one: no third Jacobian
+    J, s = jacobian_fd(P, x, central=True, fx=fx, report=True, step=rel)
+    if J is None:
+        return J2, 0, err2
+    hh = rel * scale
+    return J, 0, C * hh ** 2 + eps / hh
+
+
+def multiplier_error(J, col_err):
+    """First-order error bound on the dominant eigenvalue of ``J`` (largest modulus, the
+    one that decides stability) for an error of up to ``col_err[j]`` in every entry of
+    column ``j``: ||E||_F / |y^H x| with unit left and right eigenvectors y, x
+    (``nan`` if unknown)."""
+    col_err = np.asarray(col_err, float)
+    if J is None or not np.all(np.isfinite(col_err)):
+        return math.nan
+    mu, V = np.linalg.eig(J)
+    try:
+        W = np.linalg.inv(V).conj().T  # left eigenvectors, y_k^H x_k = 1 for these
+    except np.linalg.LinAlgError:
+        return math.inf
+    n = len(mu)
+    E = math.sqrt(n * float(np.sum(col_err ** 2)))  # Frobenius norm of the error bound
+    k = int(np.argmax(np.abs(mu)))
+    cond = float(np.linalg.norm(W[:, k]) * np.linalg.norm(V[:, k]))
+    return cond * E
 
 
 class NewtonOutcome(tuple):
@@ -805,9 +876,12 @@ def shoot(P, params: ModelParams, guess=None, method="newton", control=None, tol
             elif variational_ok:
                 J, flow = jacobian_variational(P, x, record=margins)
         if J is None and jacobian != "variational":
-            J, js = jacobian_fd(P, x, central=True, report=True)
+            J, js, col_err = jacobian_fd_from_noise(P, x)
             if J is None:
                 result.near_event = js
+            else:
+                result.jacobian_error = float(np.max(col_err))
+                result.multiplier_error = multiplier_error(J, col_err)
         if J is None:
             result.status = st.NO_CONVERGENCE
         else:
