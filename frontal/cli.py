@@ -111,6 +111,8 @@ def _min_summary(p, model, r):
         lines.append(f"upper edge of band     {up}")
         if r.n_bands > 1:
             lines.append(f"stable bands           {r.bands_text()}")
+    lines.append(f"search resolves        scanned down to {r.lowest_scanned:.3f} rad/s; edges to "
+                 f"{r.resolution:.3g} rad/s; bands and gaps from {r.width:.3g} rad/s wide")
     u = r.unresolved
     if len(u):
         w = u.loc[u.resolution.idxmax()]

@@ -27,6 +27,7 @@ def test_min_frequency_summary_shows_prediction():
     assert r.returncode == 0, r.stderr
     assert "omega_s,min (computed)" in r.stdout
     assert "omega_n + omega_p" in r.stdout and "14.432" in r.stdout
+    assert "search resolves" in r.stdout and "bands and gaps from 0.04 rad/s" in r.stdout
 
 
 def test_min_frequency_reports_coarse_steps_and_refines_them():

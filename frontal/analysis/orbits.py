@@ -285,12 +285,13 @@ def multiplier_kind(mu) -> str:
 
 
 FD_STEP = 5e-4
-"""Relative finite-difference step. Central differences at this step have a
-truncation error below 1e-6 in the multipliers here, while steps of 1e-6 are
-dominated by the adaptive integrator's noise (about rtol / step); see
-tests/test_core.py::test_multipliers_converge_as_tolerance_tightens. Near an
-event boundary a probe this long can cross the event (then it measures the
-event, not the derivative): :func:`jacobian_fd` shortens such probes."""
+"""Relative finite-difference step of :func:`jacobian_fd` (Newton's chord matrices), and
+the first of the two steps from which :func:`jacobian_fd_from_noise` estimates the
+truncation error before it chooses the step for the multipliers (at this step the
+truncation error of DP reaches 1.7e-2 on the extended benchmark at 17 rad/s, while steps
+of 1e-6 are dominated by the adaptive integrator's noise, about rtol / step). Near an
+event boundary a probe this long can cross the event (then it measures the event, not
+the derivative): :func:`jacobian_fd` shortens such probes."""
 
 FD_MIN_STEP = 1e-7
 """Shortest relative probe :func:`jacobian_fd` tries before it gives up."""

@@ -3,9 +3,12 @@
 The cycle is followed from a high stride frequency downwards, each solve
 warm-started from a polynomial predictor through the last orbits (quartic
 through five) and the last two exact Jacobians extrapolated as Newton's chord
-matrix, with steps of at most ``step`` (shortened near a vanishing margin or
-after a failure, floor far below the resolution; ``max_step`` lets them grow
-where the largest multiplier is far from 1). A failed step is retried by
+matrix, with steps of at most ``step`` (``max_step`` lets them grow where the largest
+multiplier is far from 1), shortened where the largest multiplier or an event
+margin nears its threshold (down to ``width``, the narrowest band or gap the
+search is built to find), near a vanishing margin or after a failure (floor far
+below the resolution). A branch that ends at a grazing edge is tried again just
+beyond it (a short gap without an orbit, where the contact sequence changes). A failed step is retried by
 other routes (fresh variational Jacobian from the last orbit, finite
 differences with margin-aware probes, plain iteration of the map, Nelder-Mead
 for the small models) and, where a real multiplier approaches +1, by
