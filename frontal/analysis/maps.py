@@ -37,7 +37,8 @@ def _column(item, params, model, omegas, name, control):
     for om in sorted(omegas, reverse=True):
         r = periodic_orbit(p, model, om, guess=guess, control=control)
         if not r.exists and guess is not None:
-            r = periodic_orbit(p, model, om, guess=None, control=control)
+            # a fresh start (the column itself is the continuation: no second one per point)
+            r = periodic_orbit(p, model, om, guess=None, control=control, continuation=False)
         rows.append({name: value, "omega": om, "max_multiplier": r.max_multiplier,
                      "stable": r.stable, "dominant": r.crossing if r.exists else "none",
                      "status": r.status, "reason": st.SHORT.get(r.status, str(r.status))})
