@@ -350,6 +350,7 @@ class _Branch:
         self.nsolves = 0
         self.acc = []        # accepted orbits, in the order found
         self.special = []
+        self.hops = []       # (grazing edge, last orbit before, first orbit beyond) per hop
         self.scales = mg.scales(params)
         self.until_stable = until_stable  # stop walking at the first stable orbit
         self.refine_steps = False  # halve the steps coarser than the curves (refine)
@@ -565,6 +566,7 @@ class _Branch:
                 r2 = self.hop(seq, om, direction) if end.kind == "grazing" else None
                 if r2 is None:
                     return end
+                self.hops.append((end, last, r2))
                 seq[:] = [r2]  # the cycle beyond the gap: a new predictor sequence
                 h = s.step
                 continue
@@ -969,15 +971,30 @@ class _Branch:
                 i += 1
                 continue
             j = i
-            while j + 1 < len(pts) and pts[j + 1].stable:
+            while j + 1 < len(pts) and pts[j + 1].stable and \
+                    self._hop_between(pts[j], pts[j + 1]) is None:
                 j += 1
             hi, lo = pts[i], pts[j]
-            upper = top_edge if i == 0 else self._edge_between(edges, pts[i - 1], hi)
-            lower = end if j == len(pts) - 1 else self._edge_between(edges, lo, pts[j + 1])
+            upper = top_edge if i == 0 else (self._hop_between(pts[i - 1], hi)
+                                             or self._edge_between(edges, pts[i - 1], hi))
+            lower = end if j == len(pts) - 1 else (self._hop_between(lo, pts[j + 1])
+                                                   or self._edge_between(edges, lo, pts[j + 1]))
             bands.append(Band(lower=lower, upper=upper, low_orbit=lo, high_orbit=hi))
             i = j + 1
+        specials += [e for e, a, b in self.hops if a.stable and b.stable]
         self.special = sorted(specials + [end], key=lambda e: -e.omega)
         return end, bands
+
+    def _hop_between(self, a, b):
+        """The grazing edge the walk hopped across between neighbouring orbits ``a`` and
+        ``b`` when both are stable (two bands with a gap without an orbit between), else
+        ``None`` (a stability change there is located as any other)."""
+        if not (a.stable and b.stable):
+            return None
+        for e, x, y in self.hops:
+            if {id(x), id(y)} == {id(a), id(b)}:
+                return e
+        return None
 
     @staticmethod
     def _edge_between(edges, a, b):
