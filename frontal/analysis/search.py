@@ -428,8 +428,9 @@ class _Branch:
         self.rows.append(_row(r, route, True))
 
     # ------------------------------------------------------------ the walk
-    def first_orbit(self):
-        """The first orbit: at omega_max, else at the middle of the scan, else walking down."""
+    def first_orbit(self, max_starts=None):
+        """The first orbit: at omega_max, else at the middle of the scan, else walking down
+        (at most ``max_starts`` cold starts when given)."""
         s = self.s
         tried = []
         cands = [s.omega_max, 0.5 * (s.omega_max + s.omega_min)]
@@ -440,6 +441,8 @@ class _Branch:
         for om in cands:
             if any(abs(om - t) < 0.5 * s.step for t in tried):
                 continue
+            if max_starts is not None and len(tried) >= max_starts:
+                break
             tried.append(om)
             r = self._call(om, "start", guess=None)
             if r.exists:
@@ -1153,6 +1156,14 @@ def min_stride_frequency(params: ModelParams, model="fixed_hip", control=None,
                               first.omega_low, lowest.omega_low, end, **scope)
 
 
+FOLLOW_MAX_POINTS = 300
+"""Cap on the orbit solves of one :func:`follow_to` (a cold start's continuation)."""
+
+FOLLOW_MAX_STARTS = 6
+"""Cold starts :func:`follow_to` tries for its first orbit, the first of them the search's own
+start at the top of its scan (so a failing cold start stays cheap)."""
+
+
 def follow_to(params: ModelParams, model, omega: float, control=None, rtol=None, atol=None):
     """The followed branch's cycle at ``omega``, by the search's own continuation.
 
@@ -1166,18 +1177,19 @@ def follow_to(params: ModelParams, model, omega: float, control=None, rtol=None,
     model = get_model(model)
     omega = float(omega)
     top_default = default_omega_max(params)
-    hi = max(top_default, omega)
-    lo = min(omega, 0.2 * top_default)
     step = top_default / 60
+    # starts are tried only between omega and the top of the default scan
+    hi = max(top_default, omega)
+    lo = min(omega, top_default - step)
     base = ContinuationSettings(omega_max=hi, omega_min=lo, step=step,
-                                step_min=min(0.01 / 8, step))
+                                step_min=min(0.01 / 8, step), max_points=FOLLOW_MAX_POINTS)
     kw = {"control": control, "describe_orbit": False}
     if rtol is not None:
         kw["rtol"] = rtol
     if atol is not None:
         kw["atol"] = atol
     br = _Branch(params, model, control, base, kw, None)
-    top = br.first_orbit()
+    top = br.first_orbit(max_starts=FOLLOW_MAX_STARTS)
     if top is None:
         return None, None, math.nan
     if abs(top.omega - omega) <= 1e-12:
