@@ -245,7 +245,8 @@ def _liftoff_tangency(key):
     df, meta = _table(key)
     prm = meta["parameters"]
     r = min_stride_frequency(BENCHMARK, "extended")
-    lost = [e for e in r.special_points if "no_orbit_found" in e.evidence]
+    lost = [e for e in r.special_points if e.kind == "grazing"
+            and e.event == "trailing_force_dip"]
     assert lost and lost[0].kind == df.edge_kind.iloc[0] and lost[0].event == df.edge_event.iloc[0]
     _same_edge(lost[0].omega, float(df.edge_omega.iloc[0]), 0.01)
     rows, end = _follow_sheet(BENCHMARK, *prm["below"], prm["steps"], 15.5)

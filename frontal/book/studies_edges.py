@@ -263,7 +263,9 @@ def liftoff_tangency_study(recompute=False, quick=False):
 
     def compute():
         r = min_stride_frequency(BENCHMARK, "extended")
-        lost = [e for e in r.special_points if "no_orbit_found" in e.evidence]
+        # the middle band's lower edge: where the trailing leg's force dip reaches zero
+        lost = [e for e in r.special_points if e.kind == "grazing"
+                and e.event == "trailing_force_dip"]
         e = lost[0] if lost else None
         out = []
         for sheet, (a, b), seed in (("from above", p["above"], 17.0),
