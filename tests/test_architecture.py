@@ -275,3 +275,28 @@ def test_layer_map_covers_the_subpackage_layout():
     assert layer_of("frontal.orbits") == "analysis"
     with pytest.raises(KeyError):
         layer_of("frontal.newthing")
+
+
+def _imports_anywhere(path):
+    """Modules a file imports, at any level (inside functions too), relative names resolved."""
+    import ast
+
+    tree = ast.parse(Path(path).read_text())
+    out = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            mod = node.module or ""
+            out.add(("." * node.level) + mod)
+            out.update(("." * node.level) + (mod + "." if mod else "") + a.name for a in node.names)
+        elif isinstance(node, ast.Import):
+            out.update(a.name for a in node.names)
+    return out
+
+
+def test_params_and_validation_import_one_way():
+    """validation -> params -> checks: params never imports validation, not even in a function."""
+    dyn = PKG_DIR / "dynamics"
+    params = _imports_anywhere(dyn / "params.py")
+    assert not any("validation" in m for m in params), sorted(params)
+    checks = _imports_anywhere(dyn / "checks.py")
+    assert not any(("params" in m or "validation" in m) for m in checks), sorted(checks)

@@ -119,11 +119,15 @@ def test_corrupt_checkpoint_names_the_file(tmp_path):
                                       (dict(max_pending=-1), "max_pending"),
                                       (dict(checkpoint_interval=math.nan), "checkpoint_interval"),
                                       (dict(resolution=0), "resolution"),
-                                      (dict(resoluton=0.1), "resoluton"),
                                       (dict(control={"kpp": 1}), "known keys")])
 def test_sweep_options(kw, name):
     with pytest.raises(ValueError, match=name):
         sweep([BENCHMARK], "fixed_hip", executor="serial", progress=False, **kw)
+
+
+def test_sweep_unknown_keyword_is_a_type_error():
+    with pytest.raises(TypeError, match="resoluton"):
+        sweep([BENCHMARK], "fixed_hip", executor="serial", progress=False, resoluton=0.1)
 
 
 # ---------------------------------------------------------------- one bad point

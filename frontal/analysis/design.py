@@ -13,15 +13,21 @@ import numpy as np
 import pandas as pd
 
 from . import predict
-from ..dynamics.models import MODEL_NAMES, get_model
+from ..dynamics import validation
 from ..dynamics.params import ModelParams
 from .search import min_stride_frequency
 
 MODEL_GAINS = {"fixed_hip": 150.0, "fixed_ankle": 300.0, "extended": None}
 
 
+BAND_KEYWORDS = ("fraction", "omega_max", "omega_min", "step", "resolution", "rtol", "atol",
+                 "rule", "step_min", "max_points", "max_step", "refine")
+"""Keywords :func:`design_table` passes to :func:`band_summary` (and so to the search)."""
+
+
 def band_summary(params: ModelParams, model: str, control=None, fraction=0.5, **kw) -> dict:
     """omega_min, prediction, upper edge, margins and recommended band for one model."""
+    fraction = validation.number("fraction", fraction, 0, 1)
     r = min_stride_frequency(params, model, control=control, **kw)
     pred = predict.min_stride_frequency(params)
     row = {"model": model, "omega_min": r.omega, "prediction": pred,
@@ -45,17 +51,18 @@ def band_summary(params: ModelParams, model: str, control=None, fraction=0.5, **
 
 
 def design_table(params: ModelParams, control=None, models=None, **kw) -> pd.DataFrame:
-    """:func:`band_summary` for every available model (extended included when built).
+    """:func:`band_summary` for each of ``models`` (a list of model names, default all).
 
     ``control`` given as ``{"kp": value}`` is applied to every model; pass
     ``control="paper"`` for the paper's gains per model (150 / 300 / defaults).
     """
+    validation.model_params(params)
+    validation.no_unknown("design_table()", kw, BAND_KEYWORDS)
+    names = validation.model_names(models)
+    if isinstance(control, str) and control != "paper":
+        raise ValueError(f"control must be None, a dict of gains or 'paper', got {control!r}")
     rows = []
-    for name in models or MODEL_NAMES:
-        try:
-            get_model(name)
-        except ValueError:
-            continue
+    for name in names:
         c = control
         if control == "paper":
             c = {"kp": MODEL_GAINS[name]} if MODEL_GAINS.get(name) else {}

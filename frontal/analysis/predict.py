@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 
+from ..dynamics import validation
 from ..dynamics.params import GRAVITY, ModelParams
 
 
@@ -17,19 +18,24 @@ def min_hip_width(params: ModelParams) -> float:
     The formula mixes units (sqrt of a length over a frequency), as in the
     paper: l_eq in m, omega_n in rad/s.
     """
+    validation.model_params(params)
     return 4.0 * math.sqrt(params.equilibrium_length) / params.natural_frequency
 
 
 def min_stride_frequency(params: ModelParams) -> float:
     """Paper eq. 5: omega_s,min = omega_n + omega_p (rad/s)."""
+    validation.model_params(params)
     return params.natural_frequency + params.pendulum_frequency
 
 
 def dimensionless_frequency(params: ModelParams, omega: float) -> float:
     """omega_hat = omega / sqrt(g / l), l = sqrt(l0^2 + rho^2) (paper eq. 4)."""
+    validation.model_params(params)
+    omega = validation.omega(omega)
     return omega / math.sqrt(GRAVITY / params.pendulum_length)
 
 
 def dimensionless_prediction(params: ModelParams) -> float:
     """Paper eq. 4: omega_hat_s,min = sqrt(k_hat) + 1."""
+    validation.model_params(params)
     return math.sqrt(params.dimensionless_stiffness) + 1.0

@@ -971,7 +971,7 @@ def min_stride_frequency(params: ModelParams, model="fixed_hip", control=None,
     opts = validation.check_search(params, model, control=control, omega_max=omega_max,
                                    omega_min=omega_min, step=step, resolution=resolution,
                                    rtol=rtol, atol=atol, rule=rule, step_min=step_min,
-                                   max_points=max_points, max_step=max_step)
+                                   max_points=max_points, max_step=max_step, refine=refine)
     model = get_model(model)
     # validated, with the defaults filled in (omega_max, 0.2 omega_max, omega_max / 60)
     omega_max, omega_min, step, resolution = (opts[k] for k in ("omega_max", "omega_min",
@@ -1060,6 +1060,7 @@ def min_hip_width(params: ModelParams, model="fixed_hip", lo=0.01, hi=None, reso
     when every bisection probe was stable).
     """
     validation.model_params(params)
+    kw = validation.search_kwargs("min_hip_width()", kw)
     hi = 2 * params.hip_width if hi is None else validation.number("hi", hi, 0, None, lo_open=True)
     lo = validation.number("lo", lo, 0, hi, lo_open=True, hi_open=True)
     # a bisection that the floats can finish: at least 1e-9 of the bracket's top

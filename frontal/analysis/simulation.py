@@ -7,6 +7,7 @@ import numpy as np
 import pandas as pd
 
 from ..dynamics import status as st
+from ..dynamics import validation
 from .orbits import DEFAULT_ATOL, DEFAULT_RTOL, MAX_STEPS, MapContext
 from ..dynamics.params import ModelParams
 
@@ -113,7 +114,8 @@ def simulate(params: ModelParams, model="fixed_hip", omega: float = 20.0, state=
         Section state (single support at mid-swing, left leg in stance);
         default: the model's rough initial state.
     strides : float
-        Duration in strides (one stride T = 2 pi / omega_s = two steps), > 0.
+        Duration in strides (one stride T = 2 pi / omega_s = two steps), in
+        (0, 10000] (:data:`frontal.dynamics.validation.MAX_STRIDES`).
     control : dict, optional
         Active stance control (see :func:`frontal.periodic_orbit`).
 
@@ -123,13 +125,14 @@ def simulate(params: ModelParams, model="fixed_hip", omega: float = 20.0, state=
         In the world frame: the left foot starts at x = -w/2 (the pelvis
         centre over x = 0 when upright).
     """
-    if not (np.isfinite(strides) and strides > 0):
-        raise ValueError(f"strides must be > 0, got {strides!r}")
-    ctx = MapContext.build(params, model, omega, control, rtol, atol)
+    opts = validation.check_simulate(params, model, omega, state=state, strides=strides,
+                                     control=control, rtol=rtol, atol=atol,
+                                     stop_on_early_touchdown=stop_on_early_touchdown)
+    omega, strides, state = opts["omega"], opts["strides"], opts["state"]
+    stop_on_early_touchdown = opts["stop_on_early_touchdown"]
+    ctx = MapContext.build(params, model, omega, control, opts["rtol"], opts["atol"])
     m = ctx.model
-    x0 = m.initial_state(params, omega, ctx.p) if state is None else np.asarray(state, float)
-    if x0.shape != (m.section_dim,):
-        raise ValueError(f"state must have shape ({m.section_dim},), got {x0.shape}")
+    x0 = m.initial_state(params, omega, ctx.p) if state is None else state
     t1 = strides * ctx.period
     big = 10**9
     out = ctx.flow(x0, t1=t1, record=True, max_touchdowns=big if not stop_on_early_touchdown

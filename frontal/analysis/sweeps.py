@@ -442,6 +442,8 @@ def map_points(func, items, executor=None, progress=True, checkpoint=None, key=N
 # ---------------------------------------------------------------------------
 SEARCH_KEYS = ("control", "omega_max", "omega_min", "step", "resolution", "rtol", "atol")
 """Keyword arguments of :func:`sweep` passed on to the search."""
+MAP_KEYS = ("batch_size", "checkpoint_interval", "desc", "max_pending")
+"""Keyword arguments of :func:`sweep` passed on to :func:`map_points`."""
 
 
 def _check_search_kwargs(model, kwargs):
@@ -449,15 +451,8 @@ def _check_search_kwargs(model, kwargs):
     from ..dynamics import validation
     from ..dynamics.params import BENCHMARK
 
-    unknown = set(kwargs) - set(SEARCH_KEYS)
-    if unknown:
-        known = SEARCH_KEYS + ("batch_size", "checkpoint_interval", "desc", "max_pending")
-        raise ValueError(f"unknown sweep option(s) {sorted(unknown)}; known: {', '.join(known)}")
+    validation.search_kwargs("sweep()", kwargs, SEARCH_KEYS + MAP_KEYS)
     validation.model(model).default_gains(BENCHMARK, kwargs.get("control"))
-    if kwargs.get("rtol") is not None:
-        validation.number("rtol", kwargs["rtol"], validation.MIN_RTOL, 1, hi_open=True)
-    if kwargs.get("atol") is not None:
-        validation.number("atol", kwargs["atol"], 0, 1, lo_open=True, hi_open=True)
     if kwargs.get("omega_max") is not None:  # otherwise it depends on the point
         validation.search_options(omega_max=kwargs["omega_max"], omega_min=kwargs.get("omega_min"),
                                   step=kwargs.get("step"), resolution=kwargs.get("resolution", 0.01))

@@ -77,7 +77,7 @@ QUICK_DIR = ROOT / "_build" / "quick-data"
 SCRATCH_DIR = ROOT / "_build" / "data-scratch"
 """Full-size results computed by a run that did not ask for a recompute (untracked)."""
 
-CORE_MODULES = ("dynamics/_jit", "dynamics/params", "dynamics/gait", "dynamics/layout",
+CORE_MODULES = ("dynamics/_jit", "dynamics/checks", "dynamics/params", "dynamics/gait", "dynamics/layout",
                 "dynamics/engine", "dynamics/variational", "dynamics/validation", "analysis/orbits",
                 "analysis/search", "analysis/continuation", "analysis/margins",
                 "dynamics/status", "analysis/predict", "analysis/design", "dynamics/models/*")

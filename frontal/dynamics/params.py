@@ -8,9 +8,10 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, replace
 
-from . import validation
+from . import checks
 
 GRAVITY = 9.81
 """Gravitational acceleration g (m/s²)."""
@@ -44,7 +45,7 @@ MAX_NATURAL_FREQUENCY = 1e4
 
 def _check(name: str, value, lo=None, hi=None, lo_open=False, hi_open=False):
     """Raise ``ValueError`` naming ``name`` unless ``value`` is a finite real number in range."""
-    return validation.number(name, value, lo, hi, lo_open=lo_open, hi_open=hi_open)
+    return checks.number(name, value, lo, hi, lo_open=lo_open, hi_open=hi_open)
 
 
 @dataclass(frozen=True)
@@ -100,7 +101,7 @@ class ModelParams:
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731 (frozen)
         for name, (lo, hi, lo_open, hi_open) in LIMITS.items():
             set_(name, _check(name, getattr(self, name), lo, hi, lo_open, hi_open))
-        validation.choice("profile", self.profile, PROFILES)
+        checks.choice("profile", self.profile, PROFILES)
         if self.leg_mass_offset >= self.leg_length * (1 - self.retraction):
             raise ValueError(
                 f"leg_mass_offset = {self.leg_mass_offset:g} must be below the fully "
@@ -186,13 +187,13 @@ class ModelParams:
 
     @classmethod
     def from_dict(cls, d: dict) -> "ModelParams":
-        if not isinstance(d, dict):
+        if not isinstance(d, Mapping):
             raise ValueError(f"parameters must be a dict of ModelParams fields, got {d!r}")
         names = set(cls.__dataclass_fields__)
         unknown = set(d) - names
         if unknown:
             raise ValueError(f"unknown parameter(s) {sorted(unknown)}; known: {sorted(names)}")
-        return cls(**d)
+        return cls(**dict(d))
 
 
 BENCHMARK = ModelParams(mass=80.0, stiffness=10_000.0, leg_length=0.9, hip_width=0.45)
@@ -200,6 +201,6 @@ BENCHMARK = ModelParams(mass=80.0, stiffness=10_000.0, leg_length=0.9, hip_width
 
 
 def check_omega(omega, name="omega") -> float:
-    """Validate a stride frequency (rad/s)."""
-    return validation.omega(omega, name)
+    """Validate a stride frequency (rad/s): finite, > 0."""
+    return checks.number(name, omega, 0, None, lo_open=True)
 
