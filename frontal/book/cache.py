@@ -487,6 +487,12 @@ class Cache:
             frame = _read_table(payload, self.fmt)
         except Exception as exc:  # noqa: BLE001 - a table that passes its checksum but won't parse
             return None, f"damaged: {self.table_path.name} cannot be parsed ({type(exc).__name__})"
+        cols = meta.get("columns")
+        if isinstance(cols, list) and [str(c) for c in frame.columns] != cols:
+            lacks = [c for c in cols if c not in set(map(str, frame.columns))]
+            return None, (f"damaged: {self.table_path.name} lacks the column(s) "
+                          f"{', '.join(lacks)} its study wrote" if lacks else
+                          f"damaged: {self.table_path.name} has other columns than its study wrote")
         state = "current"
         if code is not None and not same_code(meta.get("fingerprint"), code):
             rec = meta.get("fingerprint")
@@ -517,7 +523,8 @@ class Cache:
                 "package_version": __version__, "git_commit": git_commit(),
                 "date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
                 "runtime_s": round(float(runtime), 3), "rows": int(len(frame)),
-                "format": self.fmt, "sha256": hashlib.sha256(payload).hexdigest()}
+                "format": self.fmt, "columns": [str(c) for c in frame.columns],
+                "sha256": hashlib.sha256(payload).hexdigest()}
         if row_times:
             meta["row_times"] = row_times
         if code is not None:

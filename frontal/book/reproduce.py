@@ -328,21 +328,59 @@ def cache_report(directory=None) -> tuple[list[dict], list[str]]:
         os.environ["FRONTAL_DATA"] = str(d)
         try:
             for mod, fn, kw in STUDIES:
-                getattr(importlib.import_module(mod), fn)(recompute=False, quick=False, **kw)
+                n0 = len(recs)
+                try:
+                    getattr(importlib.import_module(mod), fn)(recompute=False, quick=False, **kw)
+                except Exception as exc:  # noqa: BLE001 - a study that cannot read its caches
+                    _study_failed(recs, n0, fn, kw, exc)
         finally:
             if old is None:
                 os.environ.pop("FRONTAL_DATA", None)
             else:
                 os.environ["FRONTAL_DATA"] = old
     keys = {r["key"] for r in recs}
-    orphans = sorted(p.stem for p in d.glob("*.json")
+    try:
+        found = list(d.glob("*.json")) if d.is_dir() else []
+    except OSError:
+        found = []
+    orphans = sorted(p.stem for p in found
                      if p.stem not in keys and p.stem not in NOT_CACHES
                      and not p.stem.endswith(".quick"))
     return recs, orphans
 
 
+def _study_failed(recs: list, n0: int, fn: str, kw: dict, exc: Exception) -> None:
+    """A study raised while reading its caches in a dry run (``--check``).
+
+    When one of the caches it read is already not current, that explains the
+    error (the study got an empty table in its place). Otherwise the last cache
+    it read holds a table that lacks what the study reads from it (a column):
+    that cache is damaged, whatever its checksum says.
+    """
+    mine = recs[n0:]
+    why = f"{type(exc).__name__}: {exc}".splitlines()[0][:120]
+    name = fn + "(" + ", ".join(f"{k}={v!r}" for k, v in kw.items()) + ")"
+    upstream = [r for r in mine if r["state"] != "current"]
+    if upstream:  # its own caches' parameters come from these: they cannot be checked now
+        u = upstream[-1]
+        recs.append({"key": name, "path": None, "params": kw, "fingerprint": None,
+                     "state": f"not checked: it reads {u['key']}, which is "
+                              f"{u['state'].split(':')[0]}"})
+    elif mine:
+        mine[-1]["state"] = f"damaged: its table lacks what {fn} reads from it ({why})"
+    else:
+        recs.append({"key": name, "path": None, "params": kw, "fingerprint": None,
+                     "state": f"damaged: {fn} cannot read its caches ({why})"})
+
+
 def check(directory=None, out=sys.stdout) -> int:
     """``reproduce --check``: 0 if every cache is current, 1 (with a list) otherwise."""
+    from . import cache
+
+    d = cache.data_dir(directory)
+    if not d.is_dir():
+        print(f"{d}: {'not a directory' if d.exists() else 'no such directory'}; every cache "
+              "is absent", file=out)
     recs, orphans = cache_report(directory)
     bad = [r for r in recs if r["state"] != "current"]
     for r in bad:
