@@ -28,7 +28,7 @@ import argparse
 import gc
 import math
 import os
-import pickle
+import tempfile
 import sys
 import time
 import tracemalloc
@@ -235,7 +235,9 @@ def synthetic_row(i, rng):
 def section_memory(quick):
     import pandas as pd
 
-    from frontal.analysis.sweeps import _params_key, sweep
+    from pathlib import Path
+
+    from frontal.analysis.sweeps import _params_key, checkpoint_bytes, load_checkpoint, sweep
 
     print("=== (d) memory of a sweep result table ===")
     n = 10_000
@@ -248,10 +250,13 @@ def section_memory(quick):
     df = pd.DataFrame.from_records(rows)
     cur, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
-    blob = pickle.dumps({"version": 1, "meta": {}, "rows": ckpt})
-    t0 = time.perf_counter()
-    pickle.loads(blob)
-    t_load = time.perf_counter() - t0
+    blob = checkpoint_bytes({}, ckpt)
+    with tempfile.TemporaryDirectory() as tmp:
+        ck = Path(tmp) / "ck.jsonl"
+        ck.write_bytes(blob)
+        t0 = time.perf_counter()
+        load_checkpoint(ck)
+        t_load = time.perf_counter() - t0
     print(f"(d1) measured directly: {n} rows of {len(rows[0])} fields as row dicts + checkpoint "
           f"index + DataFrame: {cur / 2**20:.1f} MiB held, {peak / 2**20:.1f} MiB peak "
           f"(tracemalloc); DataFrame alone {df.memory_usage(deep=True).sum() / 2**20:.1f} MiB; "

@@ -1,11 +1,11 @@
 """frontal.analysis.sweeps: serial vs dask cluster, resumable checkpoints, recorded failures."""
 import math
 import os
-import pickle
 
 import numpy as np
 import pandas as pd
 import pytest
+from pathlib import Path
 
 import frontal.analysis.search as search
 import frontal.analysis.sweeps as sw
@@ -103,18 +103,41 @@ def test_interrupted_write_leaves_old_checkpoint(tmp_path, monkeypatch):
     map_points(_square, [0, 1], executor="serial", progress=False, checkpoint=ck)
     before = ck.read_bytes()
 
-    def broken_dump(obj, fh, protocol=None):
-        fh.write(pickle.dumps(obj)[:20])  # half a file, then the disk fills up
-        raise OSError("No space left on device")
+    real_fdopen = os.fdopen
 
-    monkeypatch.setattr(sw.pickle, "dump", broken_dump)
-    with pytest.raises(OSError):
-        map_points(_square, [0, 1, 2, 4], executor="serial", progress=False, checkpoint=ck)
+    class HalfFile:
+        """Writes half of what it is given, then the disk fills up."""
+
+        def __init__(self, fh):
+            self.fh = fh
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            self.fh.close()
+
+        def write(self, data):
+            self.fh.write(data[: len(data) // 2])
+            raise OSError(28, "No space left on device")
+
+    def fdopen(fd, mode):  # only the checkpoint's own folder is full
+        full = Path(os.readlink(f"/proc/self/fd/{fd}")).parent == tmp_path
+        return HalfFile(real_fdopen(fd, mode)) if full else real_fdopen(fd, mode)
+
+    monkeypatch.setattr(sw.os, "fdopen", fdopen)
+    monkeypatch.setattr(sw, "SCRATCH_DIR", tmp_path / "scratch")
+    with pytest.warns(RuntimeWarning, match="scratch"):
+        df = map_points(_square, [0, 1, 2, 4], executor="serial", progress=False, checkpoint=ck)
     monkeypatch.undo()
+    assert list(df.y) == [0, 1, 4, 16]  # the computed rows are returned
     assert ck.read_bytes() == before
     _, rows = load_checkpoint(ck)
     assert sorted(rows) == ["0", "1"]
-    assert os.listdir(tmp_path) == ["ck.pkl"]  # no temporary file left behind
+    assert sorted(os.listdir(tmp_path)) == ["ck.pkl", "scratch"]  # no temporary file left
+    (rescued,) = (tmp_path / "scratch").iterdir()
+    _, rows = load_checkpoint(rescued)
+    assert sorted(rows) == ["0", "1", "2", "4"]
 
 
 def test_sweep_resume_and_settings_guard(tmp_path, monkeypatch):

@@ -11,7 +11,14 @@ that runs :func:`frontal.analysis.search.min_stride_frequency` for each
 Checkpoints
 -----------
 With ``checkpoint=path`` every finished row is recorded under its item's key.
-The file is rewritten atomically (a temporary file in the same directory,
+The file is JSON lines (a header with the settings, then one line per row;
+:func:`checkpoint_bytes`), so loading one never runs code. One sweep at a time
+writes a checkpoint: a second sweep given the same file while the first runs
+is refused with :class:`CheckpointInUse` (a lock outside the checkpoint's
+folder). The checkpoint's folder is checked before anything is computed (a
+``ValueError`` naming it when it cannot be written); a write that fails later
+(a full disk) does not lose the rows: they are returned, and written to
+:data:`SCRATCH_DIR` (named in a warning). The file is rewritten atomically (a temporary file in the same directory,
 flushed and fsynced, then :func:`os.replace`), so a crash or an interrupt at
 any moment leaves either the old or the new complete file, never a half
 written one. Rewrites are throttled to one per ``checkpoint_interval``
@@ -34,17 +41,19 @@ import concurrent.futures as cf
 import contextlib
 import functools
 import math
+import hashlib
+import json
 import os
-import pickle
 import tempfile
 import time
 import traceback
 from collections.abc import Mapping
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
-CHECKPOINT_VERSION = 1
+CHECKPOINT_VERSION = 2
 
 
 class SerialExecutor(cf.Executor):
@@ -68,14 +77,96 @@ class SerialExecutor(cf.Executor):
 # ---------------------------------------------------------------------------
 # checkpoint file
 # ---------------------------------------------------------------------------
-def atomic_write_pickle(path, obj) -> None:
-    """Write ``obj`` to ``path`` so that the file is always complete (temp file + os.replace)."""
+CHECKPOINT_FORMAT = "frontal.analysis.sweeps checkpoint"
+"""First line's ``format`` field of a checkpoint file (JSON lines)."""
+
+LOCK_DIR = Path(tempfile.gettempdir()) / "frontal-locks"
+"""Lock files of checkpoints in use live here, never beside the checkpoint."""
+
+SCRATCH_DIR = Path(tempfile.gettempdir()) / "frontal-scratch"
+"""Where a checkpoint goes when its own path cannot be written after the rows were computed."""
+
+
+class CheckpointInUse(RuntimeError):
+    """Another sweep (in this or another process) is writing the same checkpoint file."""
+
+
+def _encode(obj):
+    """``obj`` as plain JSON: containers and non-JSON scalars tagged, so loading restores them.
+
+    Dicts become ``{"__dict__": [[key, value], ...]}`` (any keys), tuples
+    ``{"__tuple__": [...]}``, non-finite floats ``{"__float__": "nan"}``,
+    complex numbers ``{"__complex__": [re, im]}``, numpy arrays
+    ``{"__array__": [...], "dtype": ...}``; anything else is kept as its
+    ``repr`` (``{"__repr__": ...}``). Nothing in the file is ever executed.
+    """
+    if obj is None or isinstance(obj, (bool, str)):
+        return obj
+    if isinstance(obj, np.generic):
+        obj = obj.item()
+        if not isinstance(obj, (bool, int, float, complex, str)):
+            return {"__repr__": repr(obj)}
+        return _encode(obj)
+    if isinstance(obj, int):
+        return obj
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else {"__float__": repr(obj)}
+    if isinstance(obj, complex):
+        return {"__complex__": [_encode(obj.real), _encode(obj.imag)]}
+    if isinstance(obj, tuple):
+        return {"__tuple__": [_encode(v) for v in obj]}
+    if isinstance(obj, list):
+        return [_encode(v) for v in obj]
+    if isinstance(obj, Mapping):
+        return {"__dict__": [[_encode(k), _encode(v)] for k, v in obj.items()]}
+    if isinstance(obj, np.ndarray):
+        return {"__array__": _encode(obj.tolist()), "dtype": str(obj.dtype)}
+    return {"__repr__": repr(obj)}
+
+
+def _decode(obj):
+    """Inverse of :func:`_encode` (pure data: lists, dicts, numbers, strings)."""
+    if isinstance(obj, list):
+        return [_decode(v) for v in obj]
+    if not isinstance(obj, dict):
+        return obj
+    if "__dict__" in obj:
+        return {_hashable(_decode(k)): _decode(v) for k, v in obj["__dict__"]}
+    if "__tuple__" in obj:
+        return tuple(_decode(v) for v in obj["__tuple__"])
+    if "__float__" in obj:
+        return float(obj["__float__"])
+    if "__complex__" in obj:
+        re_, im = (_decode(v) for v in obj["__complex__"])
+        return complex(re_, im)
+    if "__array__" in obj:
+        return np.asarray(_decode(obj["__array__"]), dtype=np.dtype(str(obj["dtype"])))
+    if "__repr__" in obj:
+        return str(obj["__repr__"])
+    raise ValueError(f"unknown tag(s) {sorted(obj)}")
+
+
+def _hashable(v):
+    return tuple(_hashable(x) for x in v) if isinstance(v, list) else v
+
+
+def checkpoint_bytes(meta: dict, rows: dict) -> bytes:
+    """A checkpoint as JSON lines: a header with the settings, then one line per row."""
+    lines = [json.dumps({"format": CHECKPOINT_FORMAT, "version": CHECKPOINT_VERSION,
+                         "meta": _encode(meta)}, allow_nan=False)]
+    lines += [json.dumps({"key": _encode(k), "row": _encode(r)}, allow_nan=False)
+              for k, r in rows.items()]
+    return ("\n".join(lines) + "\n").encode()
+
+
+def atomic_write_bytes(path, payload: bytes) -> None:
+    """Write ``payload`` to ``path`` so that the file is always complete (temp file + os.replace)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as fh:
-            pickle.dump(obj, fh, protocol=pickle.HIGHEST_PROTOCOL)
+            fh.write(payload)
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
@@ -88,41 +179,104 @@ def atomic_write_pickle(path, obj) -> None:
 def load_checkpoint(path) -> tuple[dict, dict]:
     """``(meta, rows)`` stored in checkpoint ``path``; empty if there is no file yet.
 
-    ``rows`` maps each finished item's key to its row.
+    ``rows`` maps each finished item's key to its row. The file is JSON lines
+    (:func:`checkpoint_bytes`): reading it never runs code. A file that is not
+    such a checkpoint (an older binary one too) is refused with a ``ValueError``
+    naming it.
     """
     path = Path(path)
     if not path.exists():
         return {}, {}
+    if not path.is_file():
+        raise ValueError(f"checkpoint {path} is not a file")
+    what = (f"checkpoint {path} is not a frontal.analysis.sweeps checkpoint (JSON lines, "
+            f"version {CHECKPOINT_VERSION}); delete it or use another file")
     try:
-        with open(path, "rb") as fh:
-            data = pickle.load(fh)
-    except Exception as exc:  # noqa: BLE001 - any unpickling failure means a damaged file
+        text_ = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError:
+        raise ValueError(what) from None
+    lines = text_.splitlines()
+    try:
+        head = json.loads(lines[0]) if lines else None
+    except json.JSONDecodeError:
+        raise ValueError(what) from None
+    if not isinstance(head, dict) or head.get("format") != CHECKPOINT_FORMAT \
+            or head.get("version") != CHECKPOINT_VERSION:
+        raise ValueError(what)
+    try:
+        meta = _decode(head.get("meta", {"__dict__": []}))
+        rows = {}
+        for ln in lines[1:]:
+            rec = json.loads(ln)
+            key, row = _hashable(_decode(rec["key"])), _decode(rec["row"])
+            if not isinstance(row, dict):
+                raise ValueError("a row is not a dict")
+            rows[key] = row
+    except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
         raise ValueError(f"checkpoint {path} is damaged and cannot be read "
                          f"({type(exc).__name__}: {exc}); delete it to start afresh") from None
-    if not isinstance(data, dict) or data.get("version") != CHECKPOINT_VERSION \
-            or not isinstance(data.get("rows"), dict) or not isinstance(data.get("meta", {}), dict):
-        raise ValueError(f"checkpoint {path} is not a frontal.analysis.sweeps checkpoint "
-                         f"(version {CHECKPOINT_VERSION}); delete it or use another file")
-    return data.get("meta", {}), data["rows"]
+    if not isinstance(meta, dict):
+        raise ValueError(what)
+    return meta, rows
 
 
 class _Checkpoint:
+    """The rows of one sweep and their checkpoint file, held under a lock for the sweep's run."""
+
     def __init__(self, path, meta, interval):
-        self.path = None if path is None else Path(path)
-        self.meta = dict(meta or {})
+        from ..dynamics import validation
+
+        self.path = None if path is None else Path(path).expanduser().absolute()
+        # the settings as a round trip through the file gives them back
+        self.meta = _decode(_encode(dict(meta or {})))
         self.interval = float(interval)
         self.rows = {}
         self.dirty = False
         self.last = time.monotonic()
         self.writes = 0
-        if self.path is not None:
+        self.error = None
+        self._lock_fd = None
+        if self.path is None:
+            return
+        if self.path.is_dir():
+            raise ValueError(f"checkpoint {self.path} is a directory, not a file")
+        # where the rows go is checked before any is computed
+        validation.writable_directory("checkpoint folder", self.path.parent)
+        if self.path.exists() and not os.access(self.path, os.W_OK):
+            raise ValueError(f"checkpoint {self.path} is not writable")
+        self._lock()
+        try:
             old_meta, rows = load_checkpoint(self.path)
             if rows and old_meta != self.meta:
                 raise ValueError(
                     f"checkpoint {self.path} was made with different settings:\n"
                     f"  stored {old_meta!r}\n  now    {self.meta!r}\n"
                     "use another checkpoint file or delete this one")
-            self.rows = rows
+        except BaseException:
+            self.release()
+            raise
+        self.rows = rows
+
+    def _lock(self):
+        try:
+            import fcntl
+        except ImportError:  # pragma: no cover - not POSIX: no cross-process lock
+            return
+        LOCK_DIR.mkdir(parents=True, exist_ok=True)
+        tag = hashlib.sha1(str(self.path).encode()).hexdigest()[:16]
+        fd = os.open(LOCK_DIR / f"checkpoint-{tag}.lock", os.O_RDWR | os.O_CREAT, 0o666)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            raise CheckpointInUse(f"checkpoint {self.path} is in use by another sweep; wait for "
+                                  "it to end or give this one another checkpoint file") from None
+        self._lock_fd = fd
+
+    def release(self):
+        if self._lock_fd is not None:
+            os.close(self._lock_fd)  # closing releases the lock
+            self._lock_fd = None
 
     def add(self, key, row):
         self.rows[key] = row
@@ -132,14 +286,37 @@ class _Checkpoint:
         if time.monotonic() - self.last >= self.interval:
             self.flush()
 
-    def flush(self):
+    def flush(self, final=False):
+        """Rewrite the file. A write error is kept, not raised, until the end; then the rows
+        go to :data:`SCRATCH_DIR` (named in a warning) so that nothing computed is lost."""
         if self.path is None or not self.dirty:
             return
-        atomic_write_pickle(self.path, {"version": CHECKPOINT_VERSION, "meta": self.meta,
-                                        "rows": self.rows})
+        payload = checkpoint_bytes(self.meta, self.rows)
+        try:
+            atomic_write_bytes(self.path, payload)
+        except OSError as exc:
+            self.error = exc
+            if final:
+                self._rescue(payload)
+            return
+        self.error = None
         self.dirty = False
         self.last = time.monotonic()
         self.writes += 1
+
+    def _rescue(self, payload):
+        import warnings
+
+        where = SCRATCH_DIR / f"{self.path.name}.{os.getpid()}.{int(time.time())}.jsonl"
+        try:
+            atomic_write_bytes(where, payload)
+            msg = (f"could not write checkpoint {self.path} ({self.error}); its rows are in "
+                   f"{where} (and in the returned table)")
+        except OSError as exc:
+            msg = (f"could not write checkpoint {self.path} ({self.error}) nor {where} ({exc}); "
+                   "its rows are only in the returned table")
+        warnings.warn(msg, RuntimeWarning, stacklevel=3)
+        self.rescued = where
 
 
 # ---------------------------------------------------------------------------
@@ -366,29 +543,33 @@ def map_points(func, items, executor=None, progress=True, checkpoint=None, key=N
     key = key or _default_key
     keys = [key(it) for it in items]
     ckpt = _Checkpoint(checkpoint, meta, checkpoint_interval)
-    results = {}  # key -> row, this run
-    todo = []
-    seen = set()
-    for i, (k, it) in enumerate(zip(keys, items)):
-        if k in ckpt.rows or k in seen:
-            continue
-        seen.add(k)
-        todo.append((i, it))
-    n_total = len(set(keys))
-    own = executor is None
-    if executor == "serial":
-        executor = SerialExecutor()
-    elif own and todo:
-        executor = process_pool(warm=warm)
-    workers = _n_workers(executor) if todo else 1
-    if batch_size is None:
-        batch_size = max(1, min(16, math.ceil(len(todo) / (4 * workers))))
-    batches = [todo[j:j + batch_size] for j in range(0, len(todo), batch_size)]
-    if isinstance(executor, SerialExecutor):
-        max_pending = 1  # run and record one batch at a time
-    max_pending = max_pending or 4 * workers
-    bar = tqdm(total=n_total, initial=n_total - len(todo), disable=not progress,
-               desc=desc, unit="pt", smoothing=0.1, dynamic_ncols=True)
+    try:
+        results = {}  # key -> row, this run
+        todo = []
+        seen = set()
+        for i, (k, it) in enumerate(zip(keys, items)):
+            if k in ckpt.rows or k in seen:
+                continue
+            seen.add(k)
+            todo.append((i, it))
+        n_total = len(set(keys))
+        own = executor is None
+        if executor == "serial":
+            executor = SerialExecutor()
+        elif own and todo:
+            executor = process_pool(warm=warm)
+        workers = _n_workers(executor) if todo else 1
+        if batch_size is None:
+            batch_size = max(1, min(16, math.ceil(len(todo) / (4 * workers))))
+        batches = [todo[j:j + batch_size] for j in range(0, len(todo), batch_size)]
+        if isinstance(executor, SerialExecutor):
+            max_pending = 1  # run and record one batch at a time
+        max_pending = max_pending or 4 * workers
+        bar = tqdm(total=n_total, initial=n_total - len(todo), disable=not progress,
+                   desc=desc, unit="pt", smoothing=0.1, dynamic_ncols=True)
+    except BaseException:
+        ckpt.release()
+        raise
     pending = {}
     nxt = 0
     try:
@@ -425,9 +606,12 @@ def map_points(func, items, executor=None, progress=True, checkpoint=None, key=N
         raise
     finally:
         bar.close()
-        ckpt.flush()
-        if own and isinstance(executor, cf.Executor):
-            executor.shutdown(wait=True, cancel_futures=True)
+        try:
+            ckpt.flush(final=True)
+        finally:
+            ckpt.release()
+            if own and isinstance(executor, cf.Executor):
+                executor.shutdown(wait=True, cancel_futures=True)
     rows = []
     for k in keys:
         row = results.get(k)
@@ -562,5 +746,5 @@ def sweep(params_list, model="fixed_hip", executor=None, progress=True, checkpoi
 
 
 __all__ = ["map_points", "sweep", "min_frequency_row", "SerialExecutor", "load_checkpoint",
-           "atomic_write_pickle", "process_pool", "new_process_pool", "pool_provider",
+           "atomic_write_bytes", "checkpoint_bytes", "CheckpointInUse", "process_pool", "new_process_pool", "pool_provider",
            "warm_engines"]
