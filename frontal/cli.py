@@ -1,6 +1,7 @@
 """Command line: ``python -m frontal {orbit,min-frequency,design,reproduce} ...``.
 
-Bad input prints one line naming the problem and exits with status 2.
+Bad input prints one line naming the problem and exits with status 2; an output
+that cannot be written one line and status 1; a closed pipe ends quietly.
 """
 from __future__ import annotations
 
@@ -179,10 +180,46 @@ def build_parser():
     return ap
 
 
+EXIT_BROKEN_PIPE = 141
+"""Exit status when the reader of the output went away (128 + SIGPIPE, as a shell reports)."""
+
+
 def main(argv=None) -> int:
+    """Run one command; returns its exit status.
+
+    Bad input: one line, status 2. An output that cannot be written (a full
+    disk, an unwritable file): one line, status 1. A reader that closed the
+    pipe (``| head``): quietly, status :data:`EXIT_BROKEN_PIPE`.
+    """
+    argv = sys.argv[1:] if argv is None else list(argv)
+    cmd = argv[0] if argv else ""
+    try:
+        rc = _main(argv)
+        sys.stdout.flush()  # a full disk or a closed pipe shows here, not at exit
+        return rc
+    except BrokenPipeError:
+        _silence_stdout()
+        return EXIT_BROKEN_PIPE
+    except OSError as exc:
+        _silence_stdout()
+        where = f" ({exc.filename})" if getattr(exc, "filename", None) else ""
+        print(f"python -m frontal {cmd}: error: {exc.strerror or exc}{where}", file=sys.stderr)
+        return 1
+
+
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null, so that the interpreter's last flush raises nothing."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):
+        pass
+
+
+def _main(argv) -> int:
     from .analysis.sweeps import tie_to_parent
 
-    argv = sys.argv[1:] if argv is None else list(argv)
     tie_to_parent()  # a command a study starts ends with the study
     if argv[:1] == ["reproduce"]:
         from .book.reproduce import main as reproduce_main
@@ -193,7 +230,7 @@ def main(argv=None) -> int:
     try:
         return {"orbit": cmd_orbit, "min-frequency": cmd_min_frequency,
                 "design": cmd_design}[a.cmd](a)
-    except ValueError as exc:
+    except (ValueError, TypeError) as exc:
         print(f"python -m frontal {a.cmd}: error: {exc}", file=sys.stderr)
         return 2
 

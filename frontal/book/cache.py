@@ -605,6 +605,10 @@ def cached(key: str, params, compute: Callable[[], pd.DataFrame], recompute: boo
         _DRY.records.append({"key": cache.key, "path": cache.meta_path, "params": params,
                              "fingerprint": code, "state": state})
         return entry or CacheEntry(pd.DataFrame(), {}, hit=False)
+    if cache.dir.exists() and not cache.dir.is_dir():
+        raise ValueError(f"results folder {cache.dir} is not a directory"
+                         + (" (FRONTAL_DATA)" if directory is None and os.environ.get("FRONTAL_DATA")
+                            else ""))
     committed = is_committed(cache.dir)
     if committed and recompute:
         _RECOMPUTE_REQUESTED = True
@@ -623,15 +627,44 @@ def cached(key: str, params, compute: Callable[[], pd.DataFrame], recompute: boo
         return _compute_and_save(cache, params, compute, code)
 
 
+RESCUE_DIR = Path(tempfile.gettempdir()) / "frontal-scratch"
+"""Where a computed table goes when its own cache directory cannot be written after all."""
+
+
 def _compute_and_save(cache: Cache, params, compute, code) -> CacheEntry:
+    """Compute the table and store it; where it goes is checked first.
+
+    A directory that cannot take the result is refused (``ValueError``, one
+    line naming it) before anything is computed. A write that still fails after
+    the computation (a full disk) does not lose the result: it is written to
+    :data:`RESCUE_DIR` instead (named in a note) and returned.
+    """
+    from ..dynamics import validation
     from . import pools
 
+    validation.writable_directory("results folder", cache.dir)
     t0 = time.perf_counter()
     with pools.shared():  # one process pool for all of a chapter's sweeps (when enabled)
         frame = compute()
     if not isinstance(frame, pd.DataFrame):
         raise TypeError(f"compute() must return a pandas DataFrame, got {type(frame).__name__}")
-    return cache.save(frame, params, runtime=time.perf_counter() - t0, code=code)
+    runtime = time.perf_counter() - t0
+    try:
+        return cache.save(frame, params, runtime=runtime, code=code)
+    except OSError as exc:
+        rescue = Cache(cache.key, directory=RESCUE_DIR, fmt=cache.fmt)
+        try:
+            entry = rescue.save(frame, params, runtime=runtime, code=code)
+            note(f"could not write {cache.table_path} ({exc.strerror or exc}); the result is "
+                 f"in {rescue.table_path}")
+            return entry
+        except OSError as exc2:
+            note(f"could not write {cache.table_path} ({exc.strerror or exc}) nor "
+                 f"{rescue.table_path} ({exc2.strerror or exc2}); the result is kept in memory "
+                 "only")
+            frame, _ = _split_timing(frame)
+            return CacheEntry(frame, {"key": cache.key, "parameters": _normalise(params),
+                                      "runtime_s": round(runtime, 3), "unsaved": True}, hit=False)
 
 
 def _scratch(committed: Cache, key, params, compute, code, state, fmt) -> CacheEntry:

@@ -234,7 +234,10 @@ def _run_chapters(sel, deps, out_dir, recompute, quick, jobs, log=print, runner=
     run = runner or _run_in_process
 
     def launch(nb):
-        return run(nb, out_dir, recompute, quick)
+        try:
+            return run(nb, out_dir, recompute, quick)
+        except Exception as exc:  # noqa: BLE001 - reported as the chapter's failure, one line
+            return 1, f"{type(exc).__name__}: {exc}", 0.0
 
     with cf.ThreadPoolExecutor(max_workers=jobs) as pool:
         while pending or running:
@@ -401,6 +404,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def main(argv=None) -> int:
+    from ..dynamics import validation
+
     ap = _Parser(prog="python -m frontal reproduce",
                  description="Rerun the book's chapters and build the book.")
     ap.add_argument("--recompute", action="store_true",
@@ -430,6 +435,8 @@ def main(argv=None) -> int:
         return check()
     try:
         sel = _select(chapters(), a.chapter)
+        # where the executed notebooks go is checked before any chapter runs
+        validation.writable_directory("--output", a.output)
     except ValueError as exc:
         ap.error(str(exc))
     chs = chapters()
