@@ -346,6 +346,8 @@ def cache_report(directory=None) -> tuple[list[dict], list[str]]:
         found = list(d.glob("*.json")) if d.is_dir() else []
     except OSError:
         found = []
+    if any(r["state"].startswith("not checked") for r in recs):
+        found = []  # a study not checked may read any of them: none is called an orphan
     orphans = sorted(p.stem for p in found
                      if p.stem not in keys and p.stem not in NOT_CACHES
                      and not p.stem.endswith(".quick"))
@@ -355,15 +357,17 @@ def cache_report(directory=None) -> tuple[list[dict], list[str]]:
 def _study_failed(recs: list, n0: int, fn: str, kw: dict, exc: Exception) -> None:
     """A study raised while reading its caches in a dry run (``--check``).
 
-    When one of the caches it read is already not current, that explains the
-    error (the study got an empty table in its place). Otherwise the last cache
+    When one of the caches it read could not be used (absent, damaged, other
+    parameters), that explains the error (the study got an empty table in its
+    place), and the caches it would read next cannot be named. Otherwise the last cache
     it read holds a table that lacks what the study reads from it (a column):
     that cache is damaged, whatever its checksum says.
     """
     mine = recs[n0:]
     why = f"{type(exc).__name__}: {exc}".splitlines()[0][:120]
     name = fn + "(" + ", ".join(f"{k}={v!r}" for k, v in kw.items()) + ")"
-    upstream = [r for r in mine if r["state"] != "current"]
+    # a stale cache is still read (its table is used): only the others leave a study empty
+    upstream = [r for r in mine if r["state"] != "current" and not r["state"].startswith("stale")]
     if upstream:  # its own caches' parameters come from these: they cannot be checked now
         u = upstream[-1]
         recs.append({"key": name, "path": None, "params": kw, "fingerprint": None,
@@ -371,6 +375,8 @@ def _study_failed(recs: list, n0: int, fn: str, kw: dict, exc: Exception) -> Non
                               f"{u['state'].split(':')[0]}"})
     elif mine:
         mine[-1]["state"] = f"damaged: its table lacks what {fn} reads from it ({why})"
+        recs.append({"key": name, "path": None, "params": kw, "fingerprint": None,
+                     "state": f"not checked: it reads {mine[-1]['key']}, which is damaged"})
     else:
         recs.append({"key": name, "path": None, "params": kw, "fingerprint": None,
                      "state": f"damaged: {fn} cannot read its caches ({why})"})
