@@ -12,6 +12,7 @@ import math
 import os
 import pickle
 import shutil
+import signal
 import subprocess
 import sys
 import threading
@@ -36,13 +37,29 @@ ORBIT = ["orbit", "--model", "fixed-hip", "--mass", "80", "--stiffness", "10000"
          "--leg-length", "0.9", "--hip-width", "0.45", "--omega", "20", "--json"]
 
 
+REFUSAL_S = 20.0
+"""A refusal comes before any computation: a call still running after this was accepted."""
+
+
+class _Accepted(Exception):
+    pass
+
+
 def _refusal(fn, *a, **kw):
-    """The exception type and message of a refused call (a returned call fails the test)."""
+    """The exception type and message of a refused call (an accepted call fails the test)."""
+    def alarm(*_):
+        raise _Accepted(f"{getattr(fn, '__name__', fn)} accepted {a} {kw} and computes")
+
+    old = signal.signal(signal.SIGALRM, alarm)
+    signal.setitimer(signal.ITIMER_REAL, REFUSAL_S)
     try:
         fn(*a, **kw)
     except (ValueError, TypeError) as exc:
         return type(exc), str(exc)
-    raise AssertionError(f"{fn.__name__} accepted {a} {kw}")
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+    raise AssertionError(f"{getattr(fn, '__name__', fn)} accepted {a} {kw}")
 
 
 # ------------------------------------------------------------------ one rule everywhere
