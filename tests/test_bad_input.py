@@ -402,3 +402,15 @@ def test_reproduce_output_not_a_directory_is_one_line():
                        timeout=120)
     assert p.returncode == 2
     assert len(p.stderr.strip().splitlines()) == 1 and "/dev/null" in p.stderr
+
+
+@pytest.mark.parametrize("extra, name", [({"n_models": 2.5}, "n_models"),
+                                         ({"n_models": 10**6}, "n_models"),
+                                         ({"seed": "one"}, "seed")])
+def test_papermill_counts_are_checked_before_a_chapter_runs(extra, name):
+    from frontal.book import reproduce
+
+    nb = ROOT / "book" / "07_natural_frequency.ipynb"
+    with pytest.raises(ValueError, match=name):
+        reproduce.chapter_parameters(nb, extra=extra)
+    assert reproduce.chapter_parameters(nb, extra={"n_models": 3})["n_models"] == 3

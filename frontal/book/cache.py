@@ -37,8 +37,13 @@ table. A per-key file lock (outside the data directory) makes "read, compute
 if needed, write table and record" one step across processes, so two runs at
 once never leave a table and a record from different writers, and the second
 run reuses the first one's result. Damaged files (bad JSON, ``null``, a list,
-bad UTF-8, a truncated table, a wrong checksum) are reported in one line and
-recomputed.
+bad UTF-8, a truncated table, a wrong checksum, a table whose columns are not
+those its record lists) are reported in one line and recomputed.
+
+The folder a result goes to is checked before it is computed: one that is a
+file, or cannot be written, is refused in one line naming it. A write that
+fails after the computation (a full disk) keeps the result: it is returned and
+written to :data:`RESCUE_DIR`, named in a note.
 """
 from __future__ import annotations
 

@@ -14,7 +14,10 @@ results, runs last. Finally
 ``--check`` recomputes nothing: it asks every study (:data:`STUDIES`) which
 caches it would read, with which parameters and code fingerprint, and lists
 each committed cache that is missing, damaged, made with other parameters or
-by other code (exit 1), or prints ``all N caches current`` (exit 0).
+by other code (exit 1), or prints ``all N caches current`` (exit 0). It lists
+every cache whatever the state of the others: a study that cannot read its
+caches (one is absent, so it was handed an empty table) is named as not
+checked, and a cache whose table lacks what its readers read is damaged.
 
 Bad options exit with status 2 and one line.
 """
@@ -101,7 +104,8 @@ def chapter_parameters(nb: Path, recompute=False, quick=False, extra: dict | Non
     if stray:
         raise ValueError(f"chapter {nb.stem} has no parameter(s) {stray}; its parameters: "
                          f"{', '.join(declared)}")
-    params.update(extra or {})
+    checked = validation.chapter_parameters(**(extra or {}))  # counts typed and bounded
+    params.update({k: checked[k] for k in (extra or {})})
     return {k: v for k, v in params.items() if k in declared}
 
 
