@@ -37,8 +37,13 @@ table. A per-key file lock (outside the data directory) makes "read, compute
 if needed, write table and record" one step across processes, so two runs at
 once never leave a table and a record from different writers, and the second
 run reuses the first one's result. Damaged files (bad JSON, ``null``, a list,
-bad UTF-8, a truncated table, a wrong checksum) are reported in one line and
-recomputed.
+bad UTF-8, a truncated table, a wrong checksum, a table whose columns are not
+those its record lists) are reported in one line and recomputed.
+
+The folder a result goes to is checked before it is computed: one that is a
+file, or cannot be written, is refused in one line naming it. A write that
+fails after the computation (a full disk) keeps the result: it is returned and
+written to :data:`RESCUE_DIR`, named in a note.
 """
 from __future__ import annotations
 
@@ -77,7 +82,7 @@ QUICK_DIR = ROOT / "_build" / "quick-data"
 SCRATCH_DIR = ROOT / "_build" / "data-scratch"
 """Full-size results computed by a run that did not ask for a recompute (untracked)."""
 
-CORE_MODULES = ("dynamics/_jit", "dynamics/params", "dynamics/gait", "dynamics/layout",
+CORE_MODULES = ("dynamics/_jit", "dynamics/checks", "dynamics/params", "dynamics/gait", "dynamics/layout",
                 "dynamics/engine", "dynamics/variational", "dynamics/validation", "analysis/orbits",
                 "analysis/search", "analysis/continuation", "analysis/margins",
                 "dynamics/status", "analysis/predict", "analysis/design", "dynamics/models/*")
@@ -487,6 +492,12 @@ class Cache:
             frame = _read_table(payload, self.fmt)
         except Exception as exc:  # noqa: BLE001 - a table that passes its checksum but won't parse
             return None, f"damaged: {self.table_path.name} cannot be parsed ({type(exc).__name__})"
+        cols = meta.get("columns")
+        if isinstance(cols, list) and [str(c) for c in frame.columns] != cols:
+            lacks = [c for c in cols if c not in set(map(str, frame.columns))]
+            return None, (f"damaged: {self.table_path.name} lacks the column(s) "
+                          f"{', '.join(lacks)} its study wrote" if lacks else
+                          f"damaged: {self.table_path.name} has other columns than its study wrote")
         state = "current"
         if code is not None and not same_code(meta.get("fingerprint"), code):
             rec = meta.get("fingerprint")
@@ -517,7 +528,8 @@ class Cache:
                 "package_version": __version__, "git_commit": git_commit(),
                 "date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
                 "runtime_s": round(float(runtime), 3), "rows": int(len(frame)),
-                "format": self.fmt, "sha256": hashlib.sha256(payload).hexdigest()}
+                "format": self.fmt, "columns": [str(c) for c in frame.columns],
+                "sha256": hashlib.sha256(payload).hexdigest()}
         if row_times:
             meta["row_times"] = row_times
         if code is not None:
@@ -598,6 +610,10 @@ def cached(key: str, params, compute: Callable[[], pd.DataFrame], recompute: boo
         _DRY.records.append({"key": cache.key, "path": cache.meta_path, "params": params,
                              "fingerprint": code, "state": state})
         return entry or CacheEntry(pd.DataFrame(), {}, hit=False)
+    if cache.dir.exists() and not cache.dir.is_dir():
+        raise ValueError(f"results folder {cache.dir} is not a directory"
+                         + (" (FRONTAL_DATA)" if directory is None and os.environ.get("FRONTAL_DATA")
+                            else ""))
     committed = is_committed(cache.dir)
     if committed and recompute:
         _RECOMPUTE_REQUESTED = True
@@ -616,15 +632,44 @@ def cached(key: str, params, compute: Callable[[], pd.DataFrame], recompute: boo
         return _compute_and_save(cache, params, compute, code)
 
 
+RESCUE_DIR = Path(tempfile.gettempdir()) / "frontal-scratch"
+"""Where a computed table goes when its own cache directory cannot be written after all."""
+
+
 def _compute_and_save(cache: Cache, params, compute, code) -> CacheEntry:
+    """Compute the table and store it; where it goes is checked first.
+
+    A directory that cannot take the result is refused (``ValueError``, one
+    line naming it) before anything is computed. A write that still fails after
+    the computation (a full disk) does not lose the result: it is written to
+    :data:`RESCUE_DIR` instead (named in a note) and returned.
+    """
+    from ..dynamics import validation
     from . import pools
 
+    validation.writable_directory("results folder", cache.dir)
     t0 = time.perf_counter()
     with pools.shared():  # one process pool for all of a chapter's sweeps (when enabled)
         frame = compute()
     if not isinstance(frame, pd.DataFrame):
         raise TypeError(f"compute() must return a pandas DataFrame, got {type(frame).__name__}")
-    return cache.save(frame, params, runtime=time.perf_counter() - t0, code=code)
+    runtime = time.perf_counter() - t0
+    try:
+        return cache.save(frame, params, runtime=runtime, code=code)
+    except OSError as exc:
+        rescue = Cache(cache.key, directory=RESCUE_DIR, fmt=cache.fmt)
+        try:
+            entry = rescue.save(frame, params, runtime=runtime, code=code)
+            note(f"could not write {cache.table_path} ({exc.strerror or exc}); the result is "
+                 f"in {rescue.table_path}")
+            return entry
+        except OSError as exc2:
+            note(f"could not write {cache.table_path} ({exc.strerror or exc}) nor "
+                 f"{rescue.table_path} ({exc2.strerror or exc2}); the result is kept in memory "
+                 "only")
+            frame, _ = _split_timing(frame)
+            return CacheEntry(frame, {"key": cache.key, "parameters": _normalise(params),
+                                      "runtime_s": round(runtime, 3), "unsaved": True}, hit=False)
 
 
 def _scratch(committed: Cache, key, params, compute, code, state, fmt) -> CacheEntry:

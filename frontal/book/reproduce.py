@@ -14,7 +14,10 @@ results, runs last. Finally
 ``--check`` recomputes nothing: it asks every study (:data:`STUDIES`) which
 caches it would read, with which parameters and code fingerprint, and lists
 each committed cache that is missing, damaged, made with other parameters or
-by other code (exit 1), or prints ``all N caches current`` (exit 0).
+by other code (exit 1), or prints ``all N caches current`` (exit 0). It lists
+every cache whatever the state of the others: a study that cannot read its
+caches (one is absent, so it was handed an empty table) is named as not
+checked, and a cache whose table lacks what its readers read is damaged.
 
 Bad options exit with status 2 and one line.
 """
@@ -101,7 +104,8 @@ def chapter_parameters(nb: Path, recompute=False, quick=False, extra: dict | Non
     if stray:
         raise ValueError(f"chapter {nb.stem} has no parameter(s) {stray}; its parameters: "
                          f"{', '.join(declared)}")
-    params.update(extra or {})
+    checked = validation.chapter_parameters(**(extra or {}))  # counts typed and bounded
+    params.update({k: checked[k] for k in (extra or {})})
     return {k: v for k, v in params.items() if k in declared}
 
 
@@ -234,7 +238,10 @@ def _run_chapters(sel, deps, out_dir, recompute, quick, jobs, log=print, runner=
     run = runner or _run_in_process
 
     def launch(nb):
-        return run(nb, out_dir, recompute, quick)
+        try:
+            return run(nb, out_dir, recompute, quick)
+        except Exception as exc:  # noqa: BLE001 - reported as the chapter's failure, one line
+            return 1, f"{type(exc).__name__}: {exc}", 0.0
 
     with cf.ThreadPoolExecutor(max_workers=jobs) as pool:
         while pending or running:
@@ -328,21 +335,65 @@ def cache_report(directory=None) -> tuple[list[dict], list[str]]:
         os.environ["FRONTAL_DATA"] = str(d)
         try:
             for mod, fn, kw in STUDIES:
-                getattr(importlib.import_module(mod), fn)(recompute=False, quick=False, **kw)
+                n0 = len(recs)
+                try:
+                    getattr(importlib.import_module(mod), fn)(recompute=False, quick=False, **kw)
+                except Exception as exc:  # noqa: BLE001 - a study that cannot read its caches
+                    _study_failed(recs, n0, fn, kw, exc)
         finally:
             if old is None:
                 os.environ.pop("FRONTAL_DATA", None)
             else:
                 os.environ["FRONTAL_DATA"] = old
     keys = {r["key"] for r in recs}
-    orphans = sorted(p.stem for p in d.glob("*.json")
+    try:
+        found = list(d.glob("*.json")) if d.is_dir() else []
+    except OSError:
+        found = []
+    if any(r["state"].startswith("not checked") for r in recs):
+        found = []  # a study not checked may read any of them: none is called an orphan
+    orphans = sorted(p.stem for p in found
                      if p.stem not in keys and p.stem not in NOT_CACHES
                      and not p.stem.endswith(".quick"))
     return recs, orphans
 
 
+def _study_failed(recs: list, n0: int, fn: str, kw: dict, exc: Exception) -> None:
+    """A study raised while reading its caches in a dry run (``--check``).
+
+    When one of the caches it read could not be used (absent, damaged, other
+    parameters), that explains the error (the study got an empty table in its
+    place), and the caches it would read next cannot be named. Otherwise the last cache
+    it read holds a table that lacks what the study reads from it (a column):
+    that cache is damaged, whatever its checksum says.
+    """
+    mine = recs[n0:]
+    why = f"{type(exc).__name__}: {exc}".splitlines()[0][:120]
+    name = fn + "(" + ", ".join(f"{k}={v!r}" for k, v in kw.items()) + ")"
+    # a stale cache is still read (its table is used): only the others leave a study empty
+    upstream = [r for r in mine if r["state"] != "current" and not r["state"].startswith("stale")]
+    if upstream:  # its own caches' parameters come from these: they cannot be checked now
+        u = upstream[-1]
+        recs.append({"key": name, "path": None, "params": kw, "fingerprint": None,
+                     "state": f"not checked: it reads {u['key']}, which is "
+                              f"{u['state'].split(':')[0]}"})
+    elif mine:
+        mine[-1]["state"] = f"damaged: its table lacks what {fn} reads from it ({why})"
+        recs.append({"key": name, "path": None, "params": kw, "fingerprint": None,
+                     "state": f"not checked: it reads {mine[-1]['key']}, which is damaged"})
+    else:
+        recs.append({"key": name, "path": None, "params": kw, "fingerprint": None,
+                     "state": f"damaged: {fn} cannot read its caches ({why})"})
+
+
 def check(directory=None, out=sys.stdout) -> int:
     """``reproduce --check``: 0 if every cache is current, 1 (with a list) otherwise."""
+    from . import cache
+
+    d = cache.data_dir(directory)
+    if not d.is_dir():
+        print(f"{d}: {'not a directory' if d.exists() else 'no such directory'}; every cache "
+              "is absent", file=out)
     recs, orphans = cache_report(directory)
     bad = [r for r in recs if r["state"] != "current"]
     for r in bad:
@@ -363,6 +414,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def main(argv=None) -> int:
+    from ..dynamics import validation
+
     ap = _Parser(prog="python -m frontal reproduce",
                  description="Rerun the book's chapters and build the book.")
     ap.add_argument("--recompute", action="store_true",
@@ -392,6 +445,8 @@ def main(argv=None) -> int:
         return check()
     try:
         sel = _select(chapters(), a.chapter)
+        # where the executed notebooks go is checked before any chapter runs
+        validation.writable_directory("--output", a.output)
     except ValueError as exc:
         ap.error(str(exc))
     chs = chapters()
