@@ -857,3 +857,58 @@ def bounce_resonance(params: ModelParams, omega_max=None, omega_min=None, step=0
         prev = om
         om -= step
     return math.nan
+
+
+_BOUNCE = [0, 2, 4]
+"""Rows and columns of the bounce, [l, l_dot, l_sw], in the linear state."""
+
+
+def upright_bounce(params: ModelParams, omega: float, guess=None, steps=DEFAULT_STEPS,
+                   tol=1e-11):
+    """The upright gait and its bounce multipliers from the exact 3 x 3 bounce Jacobian.
+
+    The bounce does not depend on the hip offset rho (with the tilt at zero
+    the swing foot's height is l - l_sw and the leg force acts along the
+    vertical), while at rho = 0 the tilt decouples from it (the model is its
+    own mirror image, so a bounce perturbation excites no tilt). So the
+    linear theory's monodromy at rho = 0 is block-triangular and its bounce
+    block is the Jacobian of the upright gait's map, from the variational
+    equations rather than finite differences: the same multipliers as
+    :func:`vertical_multipliers`, without its differencing noise and at a
+    fraction of its cost. Newton's method on the 3-state map uses that same
+    Jacobian (quadratic convergence, two or three flows from a warm start).
+
+    Returns ``(mu, z, status)``: the bounce multipliers (largest modulus
+    first; empty unless ``status`` is 0), the section state [l, l_dot, l_sw]
+    (m, m/s, m) and the status (:mod:`frontal.dynamics.status`).
+    """
+    steps = _check_steps(steps)
+    _, omega, p = _inputs(params, "fixed_hip", omega, None)
+    p = p.copy()
+    p[P_RHO] = 0.0
+    psi0 = section_psi0(params)
+    if guess is None:
+        z, s, _ = upright_gait(params, omega, "fixed_hip", None, steps, tol)
+        if s != st.OK:
+            return np.array([]), z, s
+    else:
+        z = np.asarray(guess, dtype=float).copy()
+    idx = np.ix_(_BOUNCE, _BOUNCE)
+    for _ in range(30):
+        z1, Phi, s, _, _, _ = half_stride(z, p, psi0, steps, True)
+        if s != st.OK:
+            if guess is not None:  # a warm start that failed: start afresh
+                return upright_bounce(params, omega, None, steps, tol)
+            return np.array([]), z, s
+        J = Phi[idx]
+        r = z1 - z
+        if float(np.max(np.abs(r))) < tol:
+            mu = np.linalg.eigvals(J)
+            return mu[np.argsort(-np.abs(mu))], z, st.OK
+        try:
+            z = z - np.linalg.solve(J - np.eye(NZ), r)
+        except np.linalg.LinAlgError:
+            break
+    if guess is not None:
+        return upright_bounce(params, omega, None, steps, tol)
+    return np.array([]), z, st.NO_CONVERGENCE
