@@ -179,3 +179,72 @@ def bounce_width_study(n_models=50, seed=1, n_robots=8, recompute=False, quick=F
          "models": MODELS}
     return _cached(f"bounce_width_seed{seed}", p, lambda: bounce_width(robots, thr, factors),
                    recompute, quick)
+
+
+# --------------------------------------------------------------------------
+# predictors against the computed omega_s,min (chapter 8)
+# --------------------------------------------------------------------------
+def with_bounce(frame: pd.DataFrame) -> pd.DataFrame:
+    """``frame`` (a random-cohort table) with ``omega_b``, each robot's bounce resonance edge.
+
+    The bounce does not depend on the model: one root find per robot (``index``).
+    """
+    fields = list(ModelParams.__dataclass_fields__)
+    first = frame.drop_duplicates("index")
+    wb = {rec["index"]: predict.bounce_resonance(
+        ModelParams.from_dict({k: rec[k] for k in fields})).omega
+        for rec in first.to_dict("records")}
+    return frame.assign(omega_b=frame["index"].map(wb))
+
+
+def predictor_accuracy(cohort: pd.DataFrame, fresh: pd.DataFrame, predictors: dict,
+                       models=MODELS, alpha: float = 0.05) -> pd.DataFrame:
+    """How well each predictor column foretells the computed omega_s,min.
+
+    ``cohort`` and ``fresh`` have columns ``model``, ``omega_min`` (the computed
+    value) and one column per key of ``predictors`` (column -> label). One row
+    per model and predictor:
+
+    * ``r2_cohort``, ``r2_fresh``: 1 - SS_res / SS_tot of the prediction as it
+      stands (no refit), on each set;
+    * ``median_miss_*``, ``largest_miss_*``: median of computed - predicted and
+      the largest |computed - predicted| (rad/s); ``median_rel_miss_*`` the
+      median of |computed - predicted| / computed (-);
+    * ``pi_inside``, ``n_fresh``: how many fresh robots lie inside the
+      ``1 - alpha`` prediction interval of the OLS line computed = alpha0 +
+      beta predicted fitted on the cohort (:func:`frontal.book.regression.fit`);
+      ``pi_halfwidth`` the median half width of that interval at the fresh
+      robots (rad/s), ``slope`` and ``intercept`` the line's.
+    """
+    from .regression import fit
+
+    def r2(y, x):
+        ss = float(np.sum((y - y.mean()) ** 2))
+        return 1.0 - float(np.sum((y - x) ** 2)) / ss if ss > 0 else math.nan
+
+    rows = []
+    for m in models:
+        c, f = cohort[cohort.model == m], fresh[fresh.model == m]
+        for col, label in predictors.items():
+            cc = c[np.isfinite(c[col]) & np.isfinite(c.omega_min)]
+            ff = f[np.isfinite(f[col]) & np.isfinite(f.omega_min)]
+            row = {"model": m, "predictor": label, "column": col}
+            for name, d in (("cohort", cc), ("fresh", ff)):
+                y, x = d.omega_min.to_numpy(), d[col].to_numpy()
+                miss = y - x
+                row[f"r2_{name}"] = r2(y, x) if len(d) > 1 else math.nan
+                row[f"median_miss_{name}"] = float(np.median(miss)) if len(d) else math.nan
+                row[f"largest_miss_{name}"] = float(np.max(np.abs(miss))) if len(d) else math.nan
+                row[f"median_rel_miss_{name}"] = (float(np.median(np.abs(miss) / y))
+                                                  if len(d) else math.nan)
+            if len(cc) >= 3 and len(ff):
+                line = fit(cc[col], cc.omega_min, alpha=alpha)
+                row["pi_inside"] = int(line.inside_band(ff[col], ff.omega_min).sum())
+                band = line.predict(ff[col])
+                row["pi_halfwidth"] = float(np.median(band.pi_high - band.pi_low) / 2)
+                row["slope"], row["intercept"] = line.slope, line.intercept
+            else:
+                row.update(pi_inside=0, pi_halfwidth=math.nan, slope=math.nan, intercept=math.nan)
+            row["n_cohort"], row["n_fresh"] = int(len(cc)), int(len(ff))
+            rows.append(row)
+    return pd.DataFrame(rows)
