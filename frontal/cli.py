@@ -1,4 +1,4 @@
-"""Command line: ``python -m frontal {orbit,min-frequency,design,reproduce} ...``.
+"""Command line: ``python -m frontal {orbit,min-frequency,design,predict,reproduce} ...``.
 
 Bad input prints one line naming the problem and exits with status 2.
 """
@@ -157,6 +157,46 @@ def cmd_design(a):
     return 0
 
 
+def cmd_predict(a):
+    """``predict``: eq. 5, the bounce's resonance edge omega_b and (``--compute``) omega_s,min."""
+    from .analysis import predict
+
+    p = _params(a)
+    eq5 = predict.min_stride_frequency(p)
+    b = predict.bounce_resonance(p)
+    groups = predict.bounce_groups(p)
+    out = {"eq5": eq5, "omega_n": p.natural_frequency, "omega_p": p.pendulum_frequency,
+           "omega_b": b.omega, "omega_b_bracket": list(b.bracket), "omega_b_reason": b.reason,
+           "retraction_over_sag": groups["retraction_over_sag"], "computed": {}}
+    if a.compute:
+        from .analysis.search import min_stride_frequency
+
+        for model in ("fixed_hip", "fixed_ankle"):
+            r = min_stride_frequency(p, model, control=_control(a))
+            out["computed"][model] = {"omega_min": r.omega, "crossing": r.crossing,
+                                      "reason": r.reason, "found": r.found}
+    if a.json:
+        out["computed"] = {k: _clean(v) for k, v in out["computed"].items()}
+        print(json.dumps(_clean(out), indent=2))
+        return 0
+    print(f"eq. 5             {eq5:8.3f} rad/s  the paper's fit: omega_n + omega_p = "
+          f"{p.natural_frequency:.3f} + {p.pendulum_frequency:.3f} rad/s")
+    if b.found:
+        print(f"omega_b           {b.omega:8.3f} rad/s  derived: the upright bounce's multiplier pair "
+              f"meets the negative real axis ({b.ratio:.4f} omega_n; D = "
+              f"{groups['retraction_over_sag']:.3f})")
+    else:
+        print(f"omega_b                nan        no bounce resonance edge: {b.reason}")
+    for model, r in out["computed"].items():
+        name = model.replace("_", " ")
+        if r["found"]:
+            print(f"computed, {name:<11} {r['omega_min']:6.3f} rad/s  lower edge of the lowest "
+                  f"stable band, by continuation ({r['crossing']} below it)")
+        else:
+            print(f"computed, {name:<11}    nan        no stable cycle found: {r['reason']}")
+    return 0
+
+
 def build_parser():
     ap = _Parser(prog="python -m frontal", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
@@ -173,6 +213,12 @@ def build_parser():
     _add_params(d, models=False)
     d.add_argument("--models", default="all",
                    help="comma-separated models (default all: fixed-hip,fixed-ankle,extended)")
+    pr = sub.add_parser("predict", help="predicted minimum stride frequency: eq. 5 and the "
+                                         "bounce's resonance edge (fast), computed on request")
+    _add_params(pr, models=False)
+    pr.add_argument("--compute", action="store_true",
+                    help="also compute omega_s,min of the fixed-hip and fixed-ankle models "
+                         "(continuation, about a second)")
     r = sub.add_parser("reproduce", help="rerun book chapters (papermill) and build the book",
                        add_help=False)
     r.add_argument("rest", nargs=argparse.REMAINDER)
@@ -192,7 +238,7 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     try:
         return {"orbit": cmd_orbit, "min-frequency": cmd_min_frequency,
-                "design": cmd_design}[a.cmd](a)
+                "design": cmd_design, "predict": cmd_predict}[a.cmd](a)
     except ValueError as exc:
         print(f"python -m frontal {a.cmd}: error: {exc}", file=sys.stderr)
         return 2
