@@ -192,10 +192,12 @@ def bounce_resonance(params: ModelParams, model: str = "fixed_hip", *, omega_max
     name = validation.model(model).name
     validation.choice("model", name, BOUNCE_MODELS)
     wn = params.natural_frequency
-    opts = validation.search_options(omega_max=2.0 * wn if omega_max is None else omega_max,
-                                     omega_min=wn if omega_min is None else omega_min,
-                                     step=None, resolution=xtol)
-    top, bottom, xtol = opts["omega_max"], opts["omega_min"], opts["resolution"]
+    top = validation.number("omega_max", 2.0 * wn if omega_max is None else omega_max, 0, None,
+                            lo_open=True)
+    bottom = validation.number("omega_min", wn if omega_min is None else omega_min, 0, top,
+                               lo_open=True, hi_open=True)
+    # a bracket the floats can resolve, and narrower than the range searched
+    xtol = validation.number("xtol", xtol, validation.MIN_RELATIVE_RESOLUTION * top, top - bottom)
     steps = validation.integer("steps", steps, 50, 100_000)
     evals = {}
 
