@@ -170,3 +170,35 @@ def test_cli_predict_bad_input_is_one_line_and_exit_2():
     r = _cli("predict", "--mass", "80", "--stiffness", "-5", "--leg-length", "0.9",
              "--hip-width", "0.45")
     assert r.returncode == 2 and "stiffness" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_width_correction_constants_are_the_cached_studys_fit():
+    # the constants in the package are the least-squares fit of the committed width study
+    from frontal.book.cache import DATA_DIR
+
+    width = pd.read_csv(DATA_DIR / "bounce_width_seed1.csv")
+    for m in ("fixed_hip", "fixed_ankle"):
+        f = SP.width_fit(width, m)
+        a, b = predict.WIDTH_CORRECTION[m]
+        assert a == pytest.approx(f["a"], abs=2e-4) and b == pytest.approx(f["b"], abs=2e-4)
+        assert f["max_error"] < 0.012
+        # the correction beats the bare omega_b on the same points
+        g = width[width.model == m]
+        bare = np.abs(g.ratio_first_band - 1).max()
+        corr = np.abs(g.ratio_first_band - (a + b * np.log(g.width_factor - 1))).max()
+        assert corr < 0.5 * bare
+
+
+def test_width_correction_option(bench):
+    r = predict.bounce_resonance(BENCHMARK, hip_threshold=BENCHMARK.hip_width / 1.2)
+    assert r.width_ratio == pytest.approx(1.2)
+    assert r.corrected == pytest.approx(r.omega * predict.width_correction("fixed_hip", 1.2))
+    assert math.isnan(bench.corrected)
+    # near the threshold the edge lies above omega_b, at wide hips below
+    assert predict.width_correction("fixed_hip", 1.02) > 1 > predict.width_correction("fixed_hip", 2.0)
+    with pytest.raises(ValueError, match="hip_threshold"):
+        predict.bounce_resonance(BENCHMARK, hip_threshold=0.1)  # w / w_thr = 4.5
+    with pytest.raises(ValueError, match="hip_threshold"):
+        predict.bounce_resonance(BENCHMARK, hip_threshold=-0.3)
+    with pytest.raises(ValueError, match="width_ratio"):
+        predict.width_correction("fixed_ankle", 1.0)

@@ -70,6 +70,16 @@ def bounce_groups(params: ModelParams) -> dict:
             "retraction_over_sag": params.retraction_depth / sag, "profile": params.profile}
 
 
+WIDTH_CORRECTION = {"fixed_hip": (0.9724, -0.0200), "fixed_ankle": (0.9687, -0.0156)}
+"""(a, b) of the hip-width correction omega_s,min ~ omega_b (a + b ln(w / w_thr - 1)), each
+model's own threshold width w_thr: least squares on the computed omega_s,min (first band) of
+eight random robots of the paper's ranges at 1.02-2 w_thr (book chapter "Predicting the
+minimum stride frequency"; within about 1 % there)."""
+
+WIDTH_RANGE = (1.02, 2.0)
+"""Range of w / w_thr over which :data:`WIDTH_CORRECTION` was fitted."""
+
+
 @dataclass(frozen=True)
 class BounceResonance:
     """The bounce's resonance edge omega_b of one robot (:func:`bounce_resonance`).
@@ -97,6 +107,11 @@ class BounceResonance:
     model : str
         The model named in the call (the bounce is the same for both
         simple models).
+    width_ratio : float
+        w / w_thr when a threshold width was given, else ``nan``.
+    corrected : float
+        omega_b with the hip-width correction of ``model``
+        (:data:`WIDTH_CORRECTION`) when a threshold width was given, else ``nan``.
     """
 
     omega: float
@@ -107,6 +122,8 @@ class BounceResonance:
     multiplier: float
     evaluations: int
     model: str
+    width_ratio: float = math.nan
+    corrected: float = math.nan
 
     @property
     def found(self) -> bool:
@@ -122,15 +139,18 @@ class BounceResonance:
                 "omega_b_high": self.bracket[1], "ratio": self.ratio,
                 "natural_frequency": self.natural_frequency, "omega_min": self.scanned[0],
                 "omega_max": self.scanned[1], "reason": self.reason,
-                "multiplier": self.multiplier, "evaluations": self.evaluations}
+                "multiplier": self.multiplier, "evaluations": self.evaluations,
+                "width_ratio": self.width_ratio, "omega_b_corrected": self.corrected}
 
     def __repr__(self):
         if not self.found:
             return f"BounceResonance(none in [{self.scanned[0]:.3f}, {self.scanned[1]:.3f}] " \
                    f"rad/s: {self.reason})"
+        corr = (f", corrected for w/w_thr = {self.width_ratio:.3f}: {self.corrected:.4f} rad/s"
+                if math.isfinite(self.corrected) else "")
         return (f"BounceResonance(omega_b={self.omega:.4f} rad/s = {self.ratio:.4f} omega_n, "
                 f"bracket [{self.bracket[0]:.4f}, {self.bracket[1]:.4f}], "
-                f"mu={self.multiplier:.4f})")
+                f"mu={self.multiplier:.4f}{corr})")
 
 
 def _pair_split(mu) -> float:
@@ -141,8 +161,22 @@ def _pair_split(mu) -> float:
     return float(d.real)
 
 
+def width_correction(model: str, width_ratio: float) -> float:
+    """Factor a + b ln(w / w_thr - 1) by which omega_s,min exceeds omega_b (:data:`WIDTH_CORRECTION`).
+
+    ``width_ratio`` = w / w_thr, the hip width over the model's threshold
+    width, must lie in :data:`WIDTH_RANGE`, where the correction was fitted.
+    """
+    name = validation.model(model).name
+    validation.choice("model", name, BOUNCE_MODELS)
+    x = validation.number("width_ratio (hip width / hip_threshold)", width_ratio, *WIDTH_RANGE)
+    a, b = WIDTH_CORRECTION[name]
+    return a + b * math.log(x - 1.0)
+
+
 def bounce_resonance(params: ModelParams, model: str = "fixed_hip", *, omega_max=None,
-                     omega_min=None, xtol: float = 1e-4, steps: int = 200) -> BounceResonance:
+                     omega_min=None, xtol: float = 1e-4, steps: int = 200,
+                     hip_threshold=None) -> BounceResonance:
     """The bounce's resonance edge omega_b: a derived predictor of omega_s,min.
 
     The upright bouncing gait (the simple models with the tilt held at zero,
@@ -176,6 +210,12 @@ def bounce_resonance(params: ModelParams, model: str = "fixed_hip", *, omega_max
     steps : int
         Runge-Kutta steps per half stride of the upright gait (>= 50); at
         the default 200, omega_b agrees with 3200 steps to about 1e-7 rad/s.
+    hip_threshold : float, optional
+        The model's threshold hip width w_thr (m), for example from
+        :func:`frontal.min_hip_width`. Then ``corrected`` is omega_b times
+        :func:`width_correction` of w / w_thr (allowed in :data:`WIDTH_RANGE`):
+        omega_s,min lies above omega_b near the threshold and below it at
+        wide hips.
 
     Returns
     -------
@@ -199,6 +239,15 @@ def bounce_resonance(params: ModelParams, model: str = "fixed_hip", *, omega_max
     # a bracket the floats can resolve, and narrower than the range searched
     xtol = validation.number("xtol", xtol, validation.MIN_RELATIVE_RESOLUTION * top, top - bottom)
     steps = validation.integer("steps", steps, 50, 100_000)
+    ratio, factor = math.nan, math.nan
+    if hip_threshold is not None:
+        w_thr = validation.number("hip_threshold", hip_threshold, 0, None, lo_open=True)
+        ratio = params.hip_width / w_thr
+        if not WIDTH_RANGE[0] <= ratio <= WIDTH_RANGE[1]:
+            raise ValueError(f"hip_threshold = {w_thr:g} m gives hip_width / hip_threshold = "
+                             f"{ratio:.4g}, outside the correction's range "
+                             f"[{WIDTH_RANGE[0]:g}, {WIDTH_RANGE[1]:g}]")
+        factor = width_correction(name, ratio)
     evals = {}
 
     def bounce(om, near):
@@ -213,7 +262,8 @@ def bounce_resonance(params: ModelParams, model: str = "fixed_hip", *, omega_max
 
     def result(omega=math.nan, bracket=(math.nan, math.nan), reason="ok", mult=math.nan):
         return BounceResonance(float(omega), tuple(float(b) for b in bracket), wn,
-                               (bottom, top), reason, float(mult), len(evals), name)
+                               (bottom, top), reason, float(mult), len(evals), name,
+                               ratio, float(omega) * factor)
 
     mu = bounce(top, False)
     if len(mu) < 2:

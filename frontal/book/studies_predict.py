@@ -142,6 +142,20 @@ def bounce_width(robots, thresholds, factors=WIDTH_FACTORS, models=MODELS) -> pd
     return out
 
 
+def width_fit(width: pd.DataFrame, model: str, column="ratio_first_band") -> dict:
+    """Least-squares fit omega_s,min / omega_b = a + b ln(w / w_thr - 1) on the width study.
+
+    Returns a, b and the largest and rms relative error of the fit (-) over
+    every robot and width of ``model``.
+    """
+    g = width[(width.model == model) & np.isfinite(width[column])]
+    x, y = np.log(g.width_factor.to_numpy() - 1.0), g[column].to_numpy()
+    b, a = np.polyfit(x, y, 1)
+    rel = (a + b * x) / y - 1
+    return {"a": float(a), "b": float(b), "max_error": float(np.max(np.abs(rel))),
+            "rms_error": float(np.sqrt(np.mean(rel ** 2))), "n": int(len(x))}
+
+
 # --------------------------------------------------------------------------
 # cached studies (chapter 8)
 # --------------------------------------------------------------------------
