@@ -1,8 +1,17 @@
-"""The paper's predictors (fits to be tested, never used as inputs).
+"""Predictors of the minimum stride frequency: the paper's fits and a derived one.
+
+The paper's (fits to be tested, never used as inputs):
 
 - Minimum hip width of the fixed-hip model, eq. 3: w_min ~ 4 sqrt(l_eq) / omega_n.
 - Minimum stride frequency, eqs. 4-5: omega_hat_s ~ sqrt(k_hat) + 1, i.e.
   omega_s,min ~ omega_n + omega_p with omega_p = sqrt(g / l), l = sqrt(l0^2 + rho^2).
+
+Derived from the models (:func:`bounce_resonance`): the bounce's resonance edge
+omega_b, the stride frequency at which the upright bouncing gait's multiplier pair
+meets the negative real axis, found by a root find on the bounce alone; it depends
+on the robot only through omega_n and the dimensionless groups of
+:func:`bounce_groups`, and optionally carries a correction for the hip width
+against its threshold (:func:`width_correction`).
 """
 from __future__ import annotations
 
