@@ -315,7 +315,11 @@ def bounce_resonance(params: ModelParams, model: str = "fixed_hip", *, omega_max
         return _pair_split(mu_f)
 
     f_lo, f_hi = _pair_split(evals[lo][0]), _pair_split(evals[hi][0])
-    root = brentq(f, lo, hi, xtol=xtol, rtol=4 * np.finfo(float).eps) if f_lo * f_hi < 0 else lo
+    try:
+        root = brentq(f, lo, hi, xtol=xtol, rtol=4 * np.finfo(float).eps) if f_lo * f_hi < 0 \
+            else lo
+    except RuntimeError as exc:
+        return result(reason=f"{exc} [{lo:.4g}, {hi:.4g}] rad/s")
     # the tightest bracket around the root among the points solved
     below = max((o for o, (m, _) in evals.items() if o <= root and inside(m)), default=lo)
     above = min((o for o, (m, _) in evals.items() if o >= root and len(m) >= 2
