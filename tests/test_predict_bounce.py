@@ -180,7 +180,9 @@ def test_width_correction_constants_are_the_cached_studys_fit():
     for m in ("fixed_hip", "fixed_ankle"):
         f = SP.width_fit(width, m)
         a, b = predict.WIDTH_CORRECTION[m]
-        assert a == pytest.approx(f["a"], abs=2e-4) and b == pytest.approx(f["b"], abs=2e-4)
+        # to 1e-3 (0.1 % of omega_s,min): a recompute that moves the edges by their 0.01 rad/s
+        # resolution leaves them valid, a changed definition of the edge does not
+        assert a == pytest.approx(f["a"], abs=1e-3) and b == pytest.approx(f["b"], abs=1e-3)
         assert f["max_error"] < 0.012
         # the correction beats the bare omega_b on the same points
         g = width[width.model == m]
