@@ -311,6 +311,35 @@ def _c18_tolerance(key):
     return len(rows)
 
 
+def _bounce_chart(key):
+    """omega_b / omega_n of two grid points recomputed (chapter 8)."""
+    from frontal import predict
+    from frontal.book.studies_predict import robot_with_groups
+
+    df, _ = _table(key)
+    rows = _picks(df[np.isfinite(df.ratio)])
+    for _, row in rows.iterrows():
+        r = predict.bounce_resonance(robot_with_groups(float(row.retraction_over_sag),
+                                                       float(row.damping_ratio),
+                                                       float(row.swing_fraction)))
+        assert abs(r.ratio - row.ratio) <= 2e-5, (row.retraction_over_sag, r.ratio, row.ratio)
+    return len(rows)
+
+
+def _bounce_width(key):
+    """omega_b and omega_s,min of two rows of the width study recomputed (chapter 8)."""
+    from frontal import predict
+
+    df, _ = _table(key)
+    rows = _picks(df[np.isfinite(df.omega_min)])
+    for _, row in rows.iterrows():
+        p = BENCHMARK.replace(**{f: float(row[f]) for f in ("mass", "stiffness", "leg_length",
+                                                             "hip_width")})
+        assert abs(predict.bounce_resonance(p).omega - row.omega_b) <= 1e-3
+        _same_edge(min_stride_frequency(p, row.model).omega, float(row.omega_min), 0.01)
+    return len(rows)
+
+
 CHECKS = {
     **{k: _sweep_rows for k in ("mass_sweep", "inertia_sweep", "stiffness_sweep",
                                 "leg_length_sweep", "hip_width_sweep", "random_models_seed1",
@@ -327,6 +356,7 @@ CHECKS = {
     "why_gains": _why_gains, "edge_margins": _edge_margins, "why_inverse": _why_inverse,
     "liftoff_tangency": _liftoff_tangency, "edge_tolerance": _edge_tolerance,
     "sampling": _sampling, "c18_tolerance": _c18_tolerance,
+    "bounce_chart": _bounce_chart, "bounce_width_seed1": _bounce_width,
 }
 
 COMMITTED = sorted(p.stem for p in Path(DATA_DIR).glob("*.json") if not p.stem.endswith(".quick"))
