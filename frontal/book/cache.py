@@ -80,13 +80,16 @@ SCRATCH_DIR = ROOT / "_build" / "data-scratch"
 CORE_MODULES = ("dynamics/_jit", "dynamics/params", "dynamics/gait", "dynamics/layout",
                 "dynamics/engine", "dynamics/variational", "dynamics/validation", "analysis/orbits",
                 "analysis/search", "analysis/continuation", "analysis/margins",
-                "dynamics/status", "analysis/predict", "analysis/design", "dynamics/models/*")
+                "dynamics/status", "analysis/predict", "analysis/design", "dynamics/models/*",
+                "analysis/linear", "analysis/_linear_eom")
 """The numerical core: modules (``dynamics/models/*``: every
 file of ``frontal/dynamics/models``) whose
 source is hashed into every cache's fingerprint. Every module of the package that
 these import is among them (a test checks it): the search's predictor and edges
 (``continuation``), the event margins that name its edges and ends (``margins``)
-and its default scan and step (``validation``) decide what it computes."""
+and its default scan and step (``validation``) decide what it computes; the
+bounce's resonance edge (``predict``) is computed by the linear theory's upright
+gait (``linear``)."""
 
 FORMATS = ("csv", "parquet")
 
