@@ -4,10 +4,9 @@ Along a cycle every event condition of the hybrid model has a distance to
 its boundary: the stance leg's force before touchdown (flight when it falls
 to 0), the leading leg's force after touchdown, the trailing leg's force at a
 dip in double support (a dip to 0 is an earlier liftoff), the time spent in
-double support, the time left between liftoff and the Poincare section, the swing
-foot's height at the section, how the new swing foot lifts after liftoff (it
-leaves the ground like (t - t_liftoff)^3; a dip back is a touchdown before the
-section) and the tilt against the fall limit. A branch of
+double support, the time left between liftoff and the Poincare section, the time
+left between the released foot clearing h_c and the section, the swing foot's
+height at the section and the tilt against the fall limit. A branch of
 cycles that ends without a multiplier leaving the unit circle ends because
 one of these margins reaches zero (a *grazing* edge); continuation watches
 them to find where and why (:mod:`frontal.analysis.continuation`).
@@ -16,6 +15,10 @@ Margins are computed from one recorded half stride (the engine's step record,
 which holds both sides of every event), with the model's own guard functions,
 so they measure exactly the conditions the engine switches on. In the extended
 model the leg forces are the feet's normal forces (the constraint multipliers).
+
+Each cycle also reports its *scuff depth* (:func:`scuff_depth`): how far the
+released foot dips below the ground between liftoff and clearing h_c, where
+scuffing is ignored. It is not a margin (nothing switches there).
 """
 from __future__ import annotations
 
@@ -59,8 +62,8 @@ SPECS = (
                "swing-foot height at the Poincare section (mid-swing)"),
     MarginSpec("swing_dip", "m", st.NEGATIVE_TOUCHDOWN_FORCE,
                "swing-foot height at a dip during swing, before its final descent"),
-    MarginSpec("swing_lift", "m/s^3", st.EARLY_TOUCHDOWN,
-               "lift of the new swing foot after liftoff, c in height = c (t - t_liftoff)^3"),
+    MarginSpec("clearance_before_section", "s", st.NOT_CLEARED,
+               "time from the released foot clearing h_c to the Poincare section"),
     MarginSpec("tilt_margin", "rad", st.FALL,
                "fall limit minus the largest tilt"),
 )
@@ -69,20 +72,20 @@ NAMES = tuple(s.name for s in SPECS)
 
 STATUS_MARGINS = {
     st.FLIGHT: ("stance_force_touchdown", "stance_force_min"),
-    st.NEGATIVE_TOUCHDOWN_FORCE: ("leading_force_touchdown", "swing_lift", "swing_dip"),
+    st.NEGATIVE_TOUCHDOWN_FORCE: ("leading_force_touchdown", "swing_dip"),
     st.LEADING_LIFTOFF: ("leading_force_min", "trailing_force_dip", "double_support_time"),
     st.NO_LIFTOFF: ("liftoff_before_section",),
     st.SWING_FOOT_BELOW_GROUND: ("swing_clearance",),
-    st.EARLY_TOUCHDOWN: ("trailing_force_dip", "swing_lift", "swing_clearance"),
+    st.EARLY_TOUCHDOWN: ("trailing_force_dip", "swing_clearance"),
+    st.NOT_CLEARED: ("clearance_before_section",),
     st.NO_TOUCHDOWN: ("swing_clearance",),
     st.FALL: ("tilt_margin",),
 }
 """Which margins a failure status points at (the first is the usual one)."""
 
-ONLY_WHEN_POINTED = ("swing_lift",)
+ONLY_WHEN_POINTED = ()
 """Margins used to name a branch end only when the failing solves hit the event they
-guard: the swing foot's lift after liftoff is measured over a short flow and can be
-slightly negative at an existing cycle (a dip within the touchdown tolerance)."""
+guard (none: every margin is measured on the cycle's own record)."""
 
 
 @dataclass(frozen=True)
@@ -105,7 +108,13 @@ class Margin:
 
 
 class Margins(dict):
-    """Named :class:`Margin` objects of one cycle (a dict ``name -> Margin``)."""
+    """Named :class:`Margin` objects of one cycle (a dict ``name -> Margin``).
+
+    ``scuff_depth`` (m, >= 0; nan when not computed): the deepest dip of the
+    released foot below the ground before it cleared h_c (:func:`scuff_depth`).
+    """
+
+    scuff_depth = float("nan")
 
     def values_dict(self) -> dict:
         return {k: m.value for k, m in self.items()}
@@ -143,7 +152,7 @@ def scales(params) -> dict:
             "trailing_force_dip": f,
             "leading_force_min": f, "double_support_time": 0.05, "liftoff_before_section": 0.05,
             "swing_clearance": 0.1 * params.leg_length, "swing_dip": 0.1 * params.leg_length,
-            "swing_lift": 100.0,
+            "clearance_before_section": 0.05,
             "tilt_margin": 1.0}
 
 
@@ -168,11 +177,13 @@ def _reduce(G, ph):
     """The reductions :func:`compute` needs from the guards ``G`` along a record with
     phases ``ph`` (both of length n_rec); minima taken as Python's ``min`` takes them.
 
-    Returns ``(i_td, i_lo, f_ss_min, n_f_ss, f_lead_min, tilt_min, dip, swing_dip)``:
-    the first record points after touchdown and after liftoff (-1 if none), the
-    smallest stance force in single support away from liftoff (over ``n_f_ss``
-    points), the smallest leading force in double support, the smallest tilt
-    margin, and the trailing-force and swing-height dips (nan if none).
+    Phases: 0 single support, 1 double support, 2 single support before the released
+    foot clears h_c. Returns ``(i_td, i_lo, i_cl, f_ss_min, n_f_ss, f_lead_min,
+    tilt_min, dip, swing_dip)``: the first record points after touchdown, after
+    liftoff and after the clearance (-1 if none), the smallest stance force in
+    single support away from liftoff (over ``n_f_ss`` points), the smallest
+    leading force in double support, the smallest tilt margin, and the
+    trailing-force and swing-height dips (nan if none).
     """
     n = ph.shape[0]
     i_td = -1
@@ -183,17 +194,22 @@ def _reduce(G, ph):
     i_lo = -1
     if i_td >= 0:
         for i in range(i_td + 1, n):
-            if ph[i - 1] == 1 and ph[i] == 0:
+            if ph[i - 1] == 1 and ph[i] != 1:
                 i_lo = i
                 break
     if i_lo < 0:
-        return i_td, i_lo, np.nan, 0, np.nan, np.nan, np.nan, np.nan
+        return i_td, i_lo, -1, np.nan, 0, np.nan, np.nan, np.nan, np.nan
+    i_cl = -1
+    for i in range(i_lo + 1, n):
+        if ph[i - 1] == 2 and ph[i] == 0:
+            i_cl = i
+            break
     f_ss = np.nan
     n_f = 0
     tilt = np.nan
     n_tilt = 0
     for i in range(n):  # single support, in record order
-        if ph[i] == 0:
+        if ph[i] != 1:
             if i < i_td or i > i_lo:
                 if n_f == 0 or G[i, 1] < f_ss:
                     f_ss = G[i, 1]
@@ -215,16 +231,16 @@ def _reduce(G, ph):
         if ph[i] == 0:
             sw[n_sw] = G[i, 0]
             n_sw += 1
-    return i_td, i_lo, f_ss, n_f, f_lead, tilt, dip, _interior_dip(sw[:n_sw])
+    return i_td, i_lo, i_cl, f_ss, n_f, f_lead, tilt, dip, _interior_dip(sw[:n_sw])
 
-
-LIFT_FRACTION = 1e-3
-"""Flow length (fraction of the time from liftoff to the section) over which the
-new swing foot's lift coefficient c in height = c (t - t_liftoff)^3 is measured."""
 
 RECORD_STEPS = 4000
 """Step budget of the recorded half stride (a half stride takes about a hundred
 steps at rtol 1e-10; the record's buffers are sized by this budget)."""
+
+SCUFF_XTOL = 1e-6
+"""Relative width (of the bracketing record interval) to which :func:`scuff_depth`
+locates the released foot's lowest point."""
 
 
 def compute(ctx, x, flow=None) -> Margins:
@@ -235,7 +251,7 @@ def compute(ctx, x, flow=None) -> Margins:
     record=True)`` returns it, e.g. by the variational run of
     :func:`frontal.analysis.orbits.jacobian_variational`); else one is made
     here. Returns an empty :class:`Margins` when the half stride is not a
-    walking step.
+    walking step; otherwise its ``scuff_depth`` is set too (:func:`scuff_depth`).
     """
     m = ctx.model
     x = np.asarray(x, dtype=float)
@@ -244,7 +260,7 @@ def compute(ctx, x, flow=None) -> Margins:
         out = ctx.flow(x, record=True, max_steps=RECORD_STEPS)
         if out[4] == st.MAX_STEPS:
             out = ctx.flow(x, record=True)
-    y_end, status, n_td, n_sw = out[0], out[4], out[5], out[6]
+    status, n_td, n_sw = out[4], out[5], out[6]
     rec_t, rec_y, rec_ph, rec_psi, n_rec = out[8], out[9], out[10], out[11], out[12]
     if status != 0 or n_td != 1 or n_sw != 1 or out[2] != 0:
         return Margins()
@@ -255,30 +271,17 @@ def compute(ctx, x, flow=None) -> Margins:
     else:
         G = guards_along(m.guards, rec_t, rec_y, rec_ph, rec_psi, n_rec, p)
     # the record holds both sides of each event: the phase switches give the
-    # touchdown and liftoff points; stance force from the section to touchdown
+    # touchdown, liftoff and clearance points; stance force from the section to touchdown
     # (the new stance leg after the switch starts at the liftoff instant with the
     # trailing leg's force); the trailing leg's force in double support: an
     # interior minimum (a dip before its final descent to liftoff) reaching 0
     # would move liftoff earlier; the swing foot's height from the section to
     # touchdown: a dip to 0 before its final descent would be an earlier touchdown
-    i_td, i_lo, f_ss, n_f_ss, f_lead, tilt, dip, swing_dip = _reduce(G, rec_ph[:n_rec])
-    if i_lo < 0:  # pragma: no cover - a walking step's record has both switches
-        raise RuntimeError("recorded half stride without a touchdown and a liftoff")
+    i_td, i_lo, i_cl, f_ss, n_f_ss, f_lead, tilt, dip, swing_dip = _reduce(G, rec_ph[:n_rec])
+    if i_lo < 0 or i_cl < 0:  # pragma: no cover - a walking step's record has every switch
+        raise RuntimeError("recorded half stride without a touchdown, a liftoff and a clearance")
     g_pre, g_post = G[i_td - 1], G[i_td]
-    # the new swing foot right after liftoff: it leaves the ground like
-    # c (t - t_lo)^3; c from a short flow of 1e-3 of the remaining half stride
-    t_lo, span = float(rec_t[i_lo]), float(0.5 * ctx.period - rec_t[i_lo])
-    lift = []
-    integ = m.integrate
-    if integ is not None and span > 0:
-        dt = LIFT_FRACTION * span
-        g_lo = G[i_lo, 0]
-        o = integ(rec_y[i_lo].copy(), 0, float(rec_psi[i_lo]), p, t_lo, t_lo + dt, ctx.rtol,
-                  ctx.atol, 1, False, RECORD_STEPS)
-        if o[4] == 0 and o[2] == 0:
-            g = np.zeros(4)
-            m.guards(0, t_lo + dt, o[0], float(o[3]), p, g)
-            lift = [(g[0] - g_lo) / dt ** 3]
+    half = 0.5 * ctx.period
     vals = {
         "trailing_force_dip": dip,
         "swing_dip": swing_dip,
@@ -287,11 +290,78 @@ def compute(ctx, x, flow=None) -> Margins:
         "leading_force_touchdown": g_post[1],
         "leading_force_min": f_lead,
         "double_support_time": float(rec_t[i_lo] - rec_t[i_td]),
-        "liftoff_before_section": float(0.5 * ctx.period - rec_t[i_lo]),
+        "liftoff_before_section": float(half - rec_t[i_lo]),
+        "clearance_before_section": float(half - rec_t[i_cl]),
         # the record starts at the section state itself (phase 0, t = 0, psi0)
         "swing_clearance": float(G[0, 0]),
-        "swing_lift": float(min(lift)) if lift else float("nan"),
         "tilt_margin": tilt,
     }
-    _ = y_end
-    return build({k: float(v) for k, v in vals.items() if math.isfinite(float(v))})
+    res = build({k: float(v) for k, v in vals.items() if math.isfinite(float(v))})
+    res.scuff_depth = scuff_depth(ctx, rec_t, rec_y, rec_psi, G, i_lo, i_cl)
+    return res
+
+
+def _released_height(ctx, y0, t0, psi0, t) -> float:
+    """Height (m) of the released foot at time ``t``, flowing in phase 2 from ``(t0, y0)``."""
+    from ..dynamics.engine import integrate
+    from ..dynamics.layout import P_HC
+
+    m, p = ctx.model, ctx.p
+    y, ph, psi = np.asarray(y0, dtype=float).copy(), 2, float(psi0)
+    if t > t0:
+        args = (y, 2, psi, p, float(t0), float(t), ctx.rtol, ctx.atol, 1, False, RECORD_STEPS)
+        o = m.integrate(*args) if m.integrate is not None else integrate(
+            m.rhs, m.guards, m.reset, *args)
+        y, ph, psi = o[0], int(o[2]), float(o[3])
+    g = np.zeros(4)
+    m.guards(ph, float(t), y, psi, p, g)
+    return float(p[P_HC] - g[3]) if ph == 2 else float(p[P_HC])
+
+
+def scuff_depth(ctx, rec_t, rec_y, rec_psi, G, i_lo, i_cl) -> float:
+    """The deepest dip (m, >= 0) of the released foot below the ground before it cleared h_c.
+
+    From liftoff (record point ``i_lo``) to the clearance (``i_cl``), the foot's
+    height is read off the record's points (for DOP853, :data:`~frontal.dynamics.engine.SAMPLES`
+    dense-output points a step); where one is below zero, or where the first
+    two points after liftoff say the foot starts downwards (the fit
+    h = A (t - t_lo)^2 + B (t - t_lo)^3 has A < 0: a dip shorter than the
+    first interval), the lowest point is located between the neighbouring
+    record points by bounded minimisation of the height, each value from a
+    flow of the model from the record point before (to the integrator's
+    accuracy, not only at its steps).
+    """
+    from scipy.optimize import minimize_scalar
+
+    from ..dynamics.layout import P_HC
+
+    hc = float(ctx.p[P_HC])
+    idx = np.arange(i_lo, i_cl)  # phase-2 points: liftoff .. just before the clearance
+    if idx.size < 2:
+        return 0.0
+    h = hc - G[idx, 3]
+    t = rec_t[idx]
+    j = int(np.argmin(h))
+    if h[j] < 0.0:
+        a, b = max(j - 1, 0), min(j + 1, idx.size - 1)
+    else:
+        a = b = 0
+        if idx.size >= 3:
+            t1, t2 = t[1] - t[0], t[2] - t[0]
+            h1, h2 = h[1] - h[0], h[2] - h[0]
+            den = t1 * t1 * t2 * t2 * (t2 - t1)
+            if t1 > 0 and t2 > t1 and (h1 * t2 ** 3 - h2 * t1 ** 3) / den < 0.0:
+                b = 1
+        if b == a:
+            return 0.0
+    ia = int(idx[a])
+    y0, t0, psi0 = rec_y[ia], float(rec_t[ia]), float(rec_psi[ia])
+
+    def height(tq):
+        return _released_height(ctx, y0, t0, psi0, tq)
+
+    lo, hi = float(t[a]), float(t[b])
+    r = minimize_scalar(height, bounds=(lo, hi), method="bounded",
+                        options={"xatol": SCUFF_XTOL * (hi - lo)})
+    low = min(float(r.fun), float(h[j]))
+    return max(0.0, -low)

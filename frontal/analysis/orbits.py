@@ -42,10 +42,14 @@ def section_psi0(params) -> float:
 
 
 def half_stride_status(status, n_touchdown, n_switch, phase) -> int:
-    """A flow's status as a step of the map: one touchdown, one switch, ending in single support."""
+    """A flow's status as a step of the map: one touchdown, one switch, ending in single
+    support with the released foot above its clearance h_c (phase 0; phase 2 is single
+    support before the released foot has cleared h_c)."""
     if status == 0:
         if n_touchdown == 0:
             return st.NO_TOUCHDOWN
+        if phase == 2 and n_switch > 0:
+            return st.NOT_CLEARED
         if phase != 0 or n_switch == 0:
             return st.NO_LIFTOFF
     return int(status)
@@ -223,6 +227,12 @@ class OrbitResult:
         return self.exists and self.max_multiplier < 1.0
 
     @property
+    def scuff_depth(self) -> float:
+        """Deepest dip (m) of the released foot below the ground before it cleared h_c
+        (:func:`frontal.analysis.margins.scuff_depth`); nan without margins."""
+        return float(getattr(self.margins, "scuff_depth", math.nan))
+
+    @property
     def frequency_hz(self) -> float:
         return self.omega / (2 * math.pi)
 
@@ -240,6 +250,7 @@ class OrbitResult:
         d.update({f"x_{n}": float(v) for n, v in zip(self.state_names, self.state)})
         d.update({f"t_{k}": v for k, v in self.durations.items()})
         d.update({f"margin_{k}": m.value for k, m in self.margins.items()})
+        d["scuff_depth"] = self.scuff_depth
         return d
 
     def __repr__(self):

@@ -239,6 +239,7 @@ def _row(r: OrbitResult, route: str, accepted: bool) -> dict:
          "near_event": st.SHORT.get(r.near_event, "") if r.near_event else ""}
     if r.exists and r.margins:
         d.update(r.margins.flat())
+        d["scuff_depth"] = r.scuff_depth
     return d
 
 

@@ -10,7 +10,7 @@ from ..dynamics import status as st
 from .orbits import DEFAULT_ATOL, DEFAULT_RTOL, MAX_STEPS, MapContext
 from ..dynamics.params import ModelParams
 
-PHASE_NAMES = {0: "single", 1: "double"}
+PHASE_NAMES = {0: "single", 1: "double", 2: "single, released foot below h_c"}
 
 
 @dataclass
@@ -171,7 +171,7 @@ def simulate(params: ModelParams, model="fixed_hip", omega: float = 20.0, state=
             pts[k][i] = (X + sgn * px, py)
         forces[i] = m.forces(ph[i], t[i], y[i], psi[i], ctx.p) if m.forces else (np.nan, np.nan)
         stance[i] = leg
-    kinds = {1: "touchdown", 2: "liftoff", 0: "event"}
+    kinds = {1: "touchdown", 2: "liftoff", 3: "clearance", 0: "event"}
     events = [(float(ev_t[i]), kinds.get(int(ev_kind[i]), st.SHORT.get(-int(ev_kind[i]), "?")))
               for i in range(min(n_ev, 512))]
     return Trajectory(model=m.name, params=params, omega=ctx.omega, t=t, phase=ph,

@@ -12,6 +12,7 @@ MAX_STEPS = 8
 STEP_TOO_SMALL = 9
 NO_CONVERGENCE = 10
 SWING_FOOT_BELOW_GROUND = 11
+NOT_CLEARED = 12
 
 REASONS = {
     OK: "ok",
@@ -26,6 +27,7 @@ REASONS = {
     STEP_TOO_SMALL: "integrator step size underflow",
     NO_CONVERGENCE: "no periodic orbit found (shooting did not converge)",
     SWING_FOOT_BELOW_GROUND: "swing foot below the ground at the section",
+    NOT_CLEARED: "the released foot had not risen above the clearance by the Poincare section",
 }
 
 SHORT = {
@@ -33,7 +35,7 @@ SHORT = {
     NEGATIVE_TOUCHDOWN_FORCE: "negative_touchdown_force", EARLY_TOUCHDOWN: "early_touchdown",
     FALL: "fall", NO_LIFTOFF: "no_liftoff", NO_TOUCHDOWN: "no_touchdown",
     MAX_STEPS: "max_steps", STEP_TOO_SMALL: "step_too_small", NO_CONVERGENCE: "no_orbit",
-    SWING_FOOT_BELOW_GROUND: "swing_foot_below_ground",
+    SWING_FOOT_BELOW_GROUND: "swing_foot_below_ground", NOT_CLEARED: "not_cleared",
 }
 
 

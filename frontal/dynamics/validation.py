@@ -221,6 +221,11 @@ def gains(model: str, control, known: tuple, extra_flags: tuple = ()) -> dict:
     for k, v in control.items():
         if k in extra_flags:
             out[k] = flag(f"control[{k!r}]", v)
+        elif k == "clearance":
+            from .layout import CLEARANCE_MAX
+
+            out[k] = number(f"control['clearance'] ({model}, m)", v, 0, CLEARANCE_MAX,
+                            lo_open=True)
         else:
             out[k] = number(f"control[{k!r}] ({model})", v, 0, None)
     return out

@@ -7,7 +7,9 @@ matrix (Aizerman & Gantmacher; Hiskens & Pai 2000)
 
     S = R_y + (f+ - R_y f- - R_t) g_y / (g_y f- + g_t),
 
-which accounts for the event time moving with the initial state.
+which accounts for the event time moving with the initial state. An event whose
+reset reports kind 3 (no jump, the same vector field on both sides: the released
+foot clearing h_c) has S = I, which :func:`var_reset` applies as such.
 
 A comes from the model itself when it offers ``jac(phase, t, y, psi, p, A)``,
 the exact df/dy (all models now: :func:`frontal.dynamics.models.rigid.jac`,
@@ -104,6 +106,14 @@ def var_guards(guards, phase, t, ya, psi, p, g):
 def var_reset(rhs, guards, reset, phase, k, t, ya, psi, p):
     n = _dim(ya.shape[0])
     ym = ya[:n].copy()
+    yp = ym.copy()
+    new_phase, kind, status = reset(phase, k, t, yp, psi, p)
+    if kind == 3:
+        # a switch of the guards only (no jump, the same vector field on both
+        # sides): the saltation matrix is the identity, Phi carries over
+        for i in range(n):
+            ya[i] = yp[i]
+        return new_phase, kind, status
     fm = np.empty(n)
     rhs(phase, t, ym, psi, p, fm)
     # guard gradient and time derivative
@@ -123,9 +133,7 @@ def var_reset(rhs, guards, reset, phase, k, t, ya, psi, p):
     guards(phase, t + ht, ym, psi, p, g1)
     guards(phase, t - ht, ym, psi, p, g2)
     gt = (g1[k] - g2[k]) / (2.0 * ht)
-    # the reset and its derivatives
-    yp = ym.copy()
-    new_phase, kind, status = reset(phase, k, t, yp, psi, p)
+    # the reset's derivatives
     Ry = np.empty((n, n))
     a = np.empty(n)
     b = np.empty(n)

@@ -65,7 +65,9 @@ Joint torques
     the paper; a row of the conventions study).
 
 Events: touchdown when the swing foot height reaches 0 moving down
-(plastic impact, impulses on both feet, the springs take none); liftoff
+(plastic impact, impulses on both feet, the springs take none), armed only
+once the released foot has risen above the clearance h_c after liftoff
+(phase ``SS_RELEASED`` until then: scuffing is ignored); liftoff
 when the trailing foot's normal force lambda_y reaches 0; failures: stance
 normal force < 0 in single support (flight), leading foot's normal force
 < 0 in double support (leading liftoff), leading normal force < 0 right
@@ -82,9 +84,9 @@ from .._jit import njit
 from .. import status as st
 from .. import validation
 from ..gait import neutral_length
-from ..layout import (P_B, P_D, P_FALL, P_G, P_I, P_K, P_KD_ANK, P_KD_ST, P_KD_SW, P_KP_ANK,
-                      P_KP_ST, P_KP_SW, P_L0, P_LM, P_M, P_MLEG, P_RHO, P_SWING_DS, P_T,
-                      P_VARIANT)
+from ..layout import (P_B, P_D, P_FALL, P_G, P_HC, P_I, P_K, P_KD_ANK, P_KD_ST, P_KD_SW,
+                      P_KP_ANK, P_KP_ST, P_KP_SW, P_L0, P_LM, P_M, P_MLEG, P_RHO, P_SWING_DS,
+                      P_T, P_VARIANT)
 from ..params import GRAVITY
 from ._eom_extended import (chol5, chol5_solve, ext_bias, ext_energy, ext_foot1_jacobian,
                             ext_foot1_state, ext_foot2_jacobian, ext_foot2_state,
@@ -93,7 +95,10 @@ from ._eom_extended import (chol5, chol5_solve, ext_bias, ext_energy, ext_foot1_
                             ext_red_foot2_jac, ext_red_momentum, ext_torso_from_foot)
 from .base import Model, shooting
 
-SS, DS = 0, 1
+SS, DS, SS_RELEASED = 0, 1, 2
+"""Phases: single support, double support, and single support from liftoff until the
+released foot first rises above the clearance h_c (the same vector field as single
+support; touchdown not armed: scuffing is ignored, book/conventions.md "Contact")."""
 LEVEL, LOCKED = 0, 1
 """Variants: LEVEL = the paper's PD targets (legs vertical, pelvis level);
 LOCKED = PDs hold the hip *joint* angles at 0 (the fixed-hip posture; used
@@ -102,18 +107,13 @@ for the reduction check towards the fixed-hip model)."""
 GYRATION_RADIUS = 0.3
 """Torso roll radius of gyration (m) used when ``params.gyration_radius`` is 0."""
 
-TOUCHDOWN_TOLERANCE = 1e-9
-"""The swing foot touches down at height -1e-9 m rather than 0 (m): right
-after liftoff the new swing foot starts *at* the ground with zero velocity
-and acceleration and rises like t^3; the tolerance keeps round-off of that
-start (and the leading foot's 1e-11 m drift carried over by the mirror) from
-firing a spurious touchdown. It moves real touchdowns by ~1e-9 m / 0.1 m/s =
-1e-8 s."""
 
 SWING_KP = 400.0
 """Passive swing-hip K_P (N m/rad), middle of the paper's 300-500 range."""
-CONTROL_KEYS = ("kp_ankle", "kp_hip", "kp_swing", "kd_ankle", "kd_hip", "kd_swing", "zeta")
-"""Numeric keys of the extended model's ``control`` (gains >= 0)."""
+CONTROL_KEYS = ("kp_ankle", "kp_hip", "kp_swing", "kd_ankle", "kd_hip", "kd_swing", "zeta",
+                "clearance")
+"""Numeric keys of the extended model's ``control`` (gains >= 0; ``clearance`` h_c in
+(0, 0.05] m)."""
 
 CONTROL_FLAGS = ("active", "swing_pd_double_support")
 """Boolean keys of the extended model's ``control``."""
@@ -241,7 +241,7 @@ def generalized_forces(phase, t, y, psi, p):
         Q[6] = -p[P_KP_SW] * t2 - p[P_KD_SW] * t2d
     else:
         Q[4] = -p[P_KP_ST] * beta - p[P_KD_ST] * betad
-        if phase == SS or p[P_SWING_DS] > 0.0:
+        if phase != DS or p[P_SWING_DS] > 0.0:
             # swing-hip PD: single support only, unless kept on in double support
             Q[6] = -p[P_KP_SW] * (t2 - beta) - p[P_KD_SW] * (t2d - betad)
     return Q
@@ -261,7 +261,7 @@ def solve_reference(phase, t, y, psi, p):
     h = bias(q, qd, p)
     Q = generalized_forces(phase, t, y, psi, p)
     J1, c1 = foot_jacobian(1, q, qd, p)
-    nc = 2 if phase == SS else 4
+    nc = 4 if phase == DS else 2
     n = 7 + nc
     A = np.zeros((n, n))
     r = np.zeros(n)
@@ -303,7 +303,7 @@ def _reduced_forces(phase, t, y, psi, p):
         qsw = -p[P_KP_SW] * t2 - p[P_KD_SW] * t2d
     else:
         qst = -p[P_KP_ST] * beta - p[P_KD_ST] * betad
-        if phase == SS or p[P_SWING_DS] > 0.0:
+        if phase != DS or p[P_SWING_DS] > 0.0:
             qsw = -p[P_KP_SW] * (t2 - beta) - p[P_KD_SW] * (t2d - betad)
     return f1, qa, qst, f2, qsw
 
@@ -318,7 +318,7 @@ def _accel(phase, t, y, psi, p):
     W = M_r^-1 J2^T, (J2 W) mu = -Jdot2 zd - J2 u. Scalars only.
     """
     L, u = _free_solve(phase, t, y, psi, p)
-    if phase == SS:
+    if phase != DS:
         return u, 0.0, 0.0
     e = _foot2(y, p)
     z, mu0, mu1, _b0, _b1, _w0, _w1, _s00, _s01, _s11, _det = _leading_foot(L, u, e)
@@ -458,7 +458,7 @@ def _force_jac(phase, p, A):
         A[7, 1] = kp
         A[7, 7] = -kd
         A[7, 6] = kd
-        if phase == SS or p[P_SWING_DS] > 0.0:
+        if phase != DS or p[P_SWING_DS] > 0.0:
             # gamma = t2 - t1 + ta
             A[9, 4] = -ks
             A[9, 2] = ks
@@ -492,7 +492,7 @@ def jac(phase, t, y, psi, p, A):
         A[i, 5 + i] = 1.0
     _force_jac(phase, p, A)
     L, u = _free_solve(phase, t, y, psi, p)
-    if phase == SS:
+    if phase != DS:
         a = u
     else:
         a, mu0, mu1, b0, b1, w0, w1, s00, s01, s11, det = _leading_foot(L, u, _foot2(y, p))
@@ -502,7 +502,7 @@ def jac(phase, t, y, psi, p, A):
         for j in range(5):
             A[5 + i, j] -= D[5 * i + j]
             A[5 + i, 5 + j] -= D[25 + 5 * i + j]
-    if phase == SS:
+    if phase != DS:
         for j in range(10):
             v = chol5_solve(*(L + (A[5, j], A[6, j], A[7, j], A[8, j], A[9, j])))
             for i in range(5):
@@ -550,12 +550,16 @@ def _tilt_margin(y, p):
 def guards(phase, t, y, psi, p, g):
     z, mu0, mu1 = _accel(phase, t, y, psi, p)
     lx, ly = _stance_force(y, z, mu0, mu1, p)
-    if phase == SS:
+    if phase != DS:
         fy = ext_red_foot2_height(y[0], y[1], y[2], y[3], y[4], p[P_RHO], p[P_D], p[P_LM])[0]
-        g[0] = fy + TOUCHDOWN_TOLERANCE     # touchdown
         g[1] = ly                           # flight: stance normal force
         g[2] = _tilt_margin(y, p)           # fall
-        g[3] = 1.0
+        if phase == SS:
+            g[0] = fy                       # touchdown
+            g[3] = 1.0
+        else:
+            g[0] = 1.0                      # touchdown not armed yet
+            g[3] = p[P_HC] - fy             # the released foot clears h_c
     else:
         g[0] = ly                           # trailing liftoff
         g[1] = mu1                          # leading liftoff (failure)
@@ -567,13 +571,13 @@ def guards(phase, t, y, psi, p, g):
 def guards_reference(phase, t, y, psi, p, g):
     """:func:`guards` by the general constrained solve (:func:`solve_reference`)."""
     qdd, lam = solve_reference(phase, t, y, psi, p)
-    if phase == SS:
+    if phase != DS:
         q, qd = lift(y, p)
         fx, fy, vx, vy = foot_state(2, q, qd, p)
-        g[0] = fy + TOUCHDOWN_TOLERANCE
+        g[0] = fy if phase == SS else 1.0
         g[1] = lam[1]
         g[2] = _tilt_margin(y, p)
-        g[3] = 1.0
+        g[3] = 1.0 if phase == SS else p[P_HC] - fy
     else:
         g[0] = lam[1]
         g[1] = lam[3]
@@ -633,9 +637,15 @@ def reset(phase, k, t, y, psi, p):
         if k == 1:
             return SS, 0, st.FLIGHT
         return SS, 0, st.FALL
+    if phase == SS_RELEASED:
+        if k == 3:
+            return SS, 3, st.OK  # cleared: no jump, same vector field (kind 3)
+        if k == 1:
+            return SS_RELEASED, 0, st.FLIGHT
+        return SS_RELEASED, 0, st.FALL
     if k == 0:
         mirror(y)
-        return SS, 2, st.OK
+        return SS_RELEASED, 2, st.OK
     if k == 1:
         return DS, 0, st.LEADING_LIFTOFF
     return DS, 0, st.FALL
@@ -764,13 +774,15 @@ def default_gains(params, control=None):
         the swing gain). ``kd_ankle``, ``kd_hip``, ``kd_swing`` override the
         K_D, which otherwise follow from damping ratio ``zeta`` (default 0.1)
         on :func:`upright_inertias`. ``"swing_pd_double_support": True``
-        keeps the swing-hip PD on through double support (default off); a
-        dict with only this key stays passive.
+        keeps the swing-hip PD on through double support (default off);
+        ``clearance`` is the released foot's clearance h_c (m, default 1 mm);
+        a dict with only these two keys stays passive.
     """
     if isinstance(control, bool):
         control = {"active": control}
     ctl = validation.gains("extended", control, CONTROL_KEYS, extra_flags=CONTROL_FLAGS)
     ds_pd = bool(ctl.pop("swing_pd_double_support", False))
+    clearance = {"clearance": ctl.pop("clearance")} if "clearance" in ctl else {}
     active = bool(ctl) and ctl.pop("active", True)
     zeta = ctl.pop("zeta", 0.1)
     J = upright_inertias(params)
@@ -791,7 +803,7 @@ def default_gains(params, control=None):
     return {"kp_ankle": kp["kp_ankle"], "kd_ankle": kd["kd_ankle"],
             "kp_stance": kp["kp_hip"], "kd_stance": kd["kd_hip"],
             "kp_swing": kp["kp_swing"], "kd_swing": kd["kd_swing"],
-            "swing_pd_ds": 1.0 if ds_pd else 0.0}
+            "swing_pd_ds": 1.0 if ds_pd else 0.0, **clearance}
 
 
 def from_fixed_hip(x5, params, omega, p):

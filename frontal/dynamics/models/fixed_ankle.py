@@ -6,19 +6,23 @@ from .. import validation
 from .base import Model
 
 MODEL_NAME = "fixed_ankle"
-CONTROL_KEYS = ("kp", "kd")
-"""Keys of ``control``: stance PD gains K_P (N m/rad) and K_D (N m s/rad), both >= 0."""
+CONTROL_KEYS = ("kp", "kd", "clearance")
+"""Keys of ``control``: stance PD gains K_P (N m/rad) and K_D (N m s/rad), both >= 0, and
+the released foot's clearance h_c (m, in (0, 0.05], default 1 mm; see
+:func:`frontal.dynamics.models.rigid.guards`)."""
 
 
 def _gains(params, control):
-    """Passive by default; ``control={"kp": 300}`` adds the stance-hip PD (paper: 300 N m/rad)."""
+    """Passive by default; ``control={"kp": 300}`` adds the stance-hip PD (paper: 300 N m/rad);
+    ``control={"clearance": h_c}`` alone changes only the released foot's clearance."""
     ctl = validation.gains(MODEL_NAME, control, CONTROL_KEYS)
+    out = {"clearance": ctl.pop("clearance")} if "clearance" in ctl else {}
     if not ctl:
-        return {}
+        return out
     kp = ctl.get("kp", 300.0)
     kd = ctl.get("kd")
     kd = rigid.default_kd(params, rigid.FIXED_ANKLE, kp) if kd is None else kd
-    return {"kp_stance": kp, "kd_stance": kd}
+    return {**out, "kp_stance": kp, "kd_stance": kd}
 
 
 SINGULAR_RATIO = 1e-5

@@ -12,6 +12,13 @@ double support (phase 1)
     y = [l, theta, l_dot, 0, l_2]: theta is frozen by the two contacts and
     the body moves along the one direction left (along the legs for the
     fixed hip, vertically for the fixed ankle); l_2 is the leading leg.
+single support, released foot not yet clear (phase 2)
+    the same state and the same vector field as phase 0, from liftoff until
+    the released (new swing) foot first rises above the clearance h_c
+    (``p[P_HC]``): scuffing is ignored, the touchdown guard is not armed
+    (book/conventions.md, "Contact"). The clearance event's reset is the
+    identity and the vector field is the same on both sides, so its saltation
+    matrix is the identity.
 
 Equations of motion come from :mod:`frontal.dynamics.derive` (generated into
 :mod:`frontal.dynamics.models._eom`), and so do the derivatives of M and h
@@ -28,15 +35,16 @@ from .._jit import njit
 
 from .. import status as st
 from ..gait import neutral_length
-from ..layout import (P_B, P_D, P_FALL, P_G, P_I, P_K, P_KD_ST, P_KP_ST, P_M, P_RHO, P_T,
-                      P_VARIANT)
+from ..layout import (P_B, P_D, P_FALL, P_G, P_HC, P_I, P_K, P_KD_ST, P_KP_ST, P_M, P_RHO,
+                      P_T, P_VARIANT)
 from ._eom import (fixed_ankle_bias, fixed_ankle_bias_grad, fixed_ankle_energy,
                    fixed_ankle_kinematics, fixed_ankle_mass_matrix, fixed_ankle_mass_matrix_grad,
                    fixed_ankle_points, fixed_hip_bias, fixed_hip_bias_grad, fixed_hip_energy,
                    fixed_hip_kinematics, fixed_hip_mass_matrix, fixed_hip_mass_matrix_grad,
                    fixed_hip_points)
 
-SS, DS = 0, 1
+SS, DS, SS_RELEASED = 0, 1, 2
+"""Phases: single support, double support, single support before the released foot clears h_c."""
 FIXED_HIP, FIXED_ANKLE = 0, 1
 
 
@@ -106,7 +114,7 @@ def rhs(phase, t, y, psi, p, dy):
     phi = t / p[P_T] + psi
     l, th, ld, thd = y[0], y[1], y[2], y[3]
     F = leg_force(phi, l, ld, p)
-    if phase == SS:
+    if phase != DS:  # SS and SS_RELEASED: one vector field
         m11, m12, m22 = _mass(l, th, p)
         h1, h2 = _bias(l, th, ld, thd, p)
         tau = -p[P_KP_ST] * th - p[P_KD_ST] * thd  # active stance control (0 = passive)
@@ -145,7 +153,7 @@ def jac(phase, t, y, psi, p, A):
         for j in range(5):
             A[i, j] = 0.0
     A[0, 2] = 1.0
-    if phase == SS:
+    if phase != DS:
         phi = t / p[P_T] + psi
         F = leg_force(phi, l, ld, p)
         m11, m12, m22 = _mass(l, th, p)
@@ -205,6 +213,12 @@ def guards(phase, t, y, psi, p, g):
         g[1] = leg_force(phi, y[0], y[2], p)             # flight
         g[2] = p[P_FALL] - abs(y[1])                     # fall
         g[3] = 1.0
+    elif phase == SS_RELEASED:
+        _, _, _, foot_y = _kin(y[0], y[1], y[4], p)
+        g[0] = 1.0                                      # touchdown not armed yet
+        g[1] = leg_force(phi, y[0], y[2], p)             # flight
+        g[2] = p[P_FALL] - abs(y[1])                     # fall
+        g[3] = p[P_HC] - foot_y                          # the released foot clears h_c
     else:
         g[0] = leg_force(phi, y[0], y[2], p)             # trailing liftoff
         g[1] = leg_force(phi + 0.5, y[4], y[2], p)       # leading liftoff
@@ -228,6 +242,12 @@ def reset(phase, k, t, y, psi, p):
         if k == 1:
             return SS, 0, st.FLIGHT
         return SS, 0, st.FALL
+    if phase == SS_RELEASED:
+        if k == 3:
+            return SS, 3, st.OK  # cleared: no jump, same vector field (kind 3)
+        if k == 1:
+            return SS_RELEASED, 0, st.FLIGHT
+        return SS_RELEASED, 0, st.FALL
     if k == 0:
         # trailing leg lifts off: mirror x -> -x and swap the legs' roles
         l_trail = y[0]
@@ -235,7 +255,7 @@ def reset(phase, k, t, y, psi, p):
         y[1] = -y[1]
         y[3] = 0.0
         y[4] = l_trail
-        return SS, 2, st.OK
+        return SS_RELEASED, 2, st.OK
     return DS, 0, st.LEADING_LIFTOFF
 
 
