@@ -176,8 +176,9 @@ def _margins_reference(ctx, x) -> dict:
         return float(min(mins)) if mins else float("nan")
 
     i_td = next(i for i in range(1, n_rec) if ph[i - 1] == 0 and ph[i] == 1)
-    i_lo = next(i for i in range(i_td + 1, n_rec) if ph[i - 1] == 1 and ph[i] == 0)
-    ss = [i for i in range(n_rec) if ph[i] == 0]
+    i_lo = next(i for i in range(i_td + 1, n_rec) if ph[i - 1] == 1 and ph[i] != 1)
+    i_cl = next(i for i in range(i_lo + 1, n_rec) if ph[i - 1] == 2 and ph[i] == 0)
+    ss = [i for i in range(n_rec) if ph[i] != 1]
     ds = list(range(i_td, i_lo))
     gs_ss = [guard(i) for i in ss]
     gs_ds = [guard(i) for i in ds]
@@ -186,16 +187,6 @@ def _margins_reference(ctx, x) -> dict:
     tilt = [gv[2] for gv in gs_ss] + [gv[2] for gv in gs_ds]
     g0 = np.zeros(4)
     m.guards(0, 0.0, x, ctx.psi0, p, g0)
-    t_lo, span = float(t[i_lo]), float(0.5 * ctx.period - t[i_lo])
-    lift = []
-    if m.integrate is not None and span > 0:
-        dt = mg.LIFT_FRACTION * span
-        g_lo = guard(i_lo)[0]
-        o = m.integrate(ys[i_lo].copy(), 0, float(psi[i_lo]), p, t_lo, t_lo + dt, ctx.rtol,
-                        ctx.atol, 1, False, mg.RECORD_STEPS)
-        if o[4] == 0 and o[2] == 0:
-            m.guards(0, t_lo + dt, o[0], float(o[3]), p, g)
-            lift = [(g[0] - g_lo) / dt ** 3]
     vals = {
         "trailing_force_dip": dip([gv[0] for gv in gs_ds]),
         "swing_dip": dip([gv[0] for i, gv in zip(ss, gs_ss) if i < i_td]),
@@ -205,8 +196,8 @@ def _margins_reference(ctx, x) -> dict:
         "leading_force_min": min(gv[1] for gv in gs_ds) if gs_ds else g_post[1],
         "double_support_time": float(t[i_lo] - t[i_td]),
         "liftoff_before_section": float(0.5 * ctx.period - t[i_lo]),
+        "clearance_before_section": float(0.5 * ctx.period - t[i_cl]),
         "swing_clearance": float(g0[0]),
-        "swing_lift": float(min(lift)) if lift else float("nan"),
         "tilt_margin": float(min(tilt)),
     }
     return {k: float(v) for k, v in vals.items() if math.isfinite(float(v))}
@@ -273,20 +264,23 @@ def test_margin_reductions_equal_the_python_ones():
     for v in ([], [1.0], [2.0, 1.0], [2.0, 1.0, 3.0], [1.0, 1.0, 1.0], [3.0, 1.0, 1.0, 2.0]):
         assert same(mg._interior_dip(np.array(v, dtype=float)), dip(v))
     for _ in range(300):
-        n_ss, n_ds, n_after = rng.integers(1, 6), rng.integers(1, 6), rng.integers(1, 6)
-        ph = np.array([0] * n_ss + [1] * n_ds + [0] * n_after)
+        n_ss, n_ds, n_rel, n_after = (rng.integers(1, 6), rng.integers(1, 6),
+                                      rng.integers(1, 6), rng.integers(0, 6))
+        ph = np.array([0] * n_ss + [1] * n_ds + [2] * n_rel + [0] * n_after)
         G = rng.integers(-2, 3, (ph.size, 4)).astype(float)
         G[rng.random(G.shape) < 0.15] = np.nan
         i_td, i_lo = n_ss, n_ss + n_ds
-        ss = [i for i in range(ph.size) if ph[i] == 0]
+        i_cl = i_lo + n_rel if n_after else -1
+        ss = [i for i in range(ph.size) if ph[i] != 1]
         f_ss = [G[i, 1] for i in ss if i < i_td or i > i_lo]
-        want = (i_td, i_lo, min(f_ss) if f_ss else math.nan, len(f_ss),
+        want = (i_td, i_lo, i_cl, min(f_ss) if f_ss else math.nan, len(f_ss),
                 min(G[i, 1] for i in range(i_td, i_lo)),
                 min([G[i, 2] for i in ss] + [G[i, 2] for i in range(i_td, i_lo)]),
-                dip([G[i, 0] for i in range(i_td, i_lo)]), dip([G[i, 0] for i in ss if i < i_td]))
+                dip([G[i, 0] for i in range(i_td, i_lo)]),
+                dip([G[i, 0] for i in ss if i < i_td]))
         got = mg._reduce(G, ph)
         assert all(same(float(a), float(b)) for a, b in zip(got, want)), (ph, G, got, want)
-    assert mg._reduce(np.zeros((3, 4)), np.array([0, 0, 0]))[:2] == (-1, -1)
+    assert mg._reduce(np.zeros((3, 4)), np.array([0, 0, 0]))[:3] == (-1, -1, -1)
 
 # ---------------------------------------------------------------- solver robustness
 def test_probes_near_an_event_are_shortened_and_report_status(ankle_edge):

@@ -129,6 +129,15 @@ class MinFrequencyResult:
     def n_bands(self) -> int:
         return len(self.bands)
 
+    @property
+    def scuff_depth_max(self) -> float:
+        """The deepest scuff (m) of the released foot over every walking cycle the search
+        solved (:attr:`frontal.analysis.orbits.OrbitResult.scuff_depth`); nan if none."""
+        b = self.branch
+        if b is None or "scuff_depth" not in b or not b.scuff_depth.notna().any():
+            return math.nan
+        return float(b.scuff_depth.max())
+
     @functools.cached_property
     def steps(self) -> pd.DataFrame:
         """Every step of the sampled branch, top down: ``omega_from`` (the accepted orbit
@@ -191,7 +200,8 @@ class MinFrequencyResult:
              "omega_min_lowest_band": self.omega_lowest_band, "bands": self.bands_text(),
              "branch_end": self.branch_end.kind if self.branch_end else "",
              "branch_end_event": (self.branch_end.event or "") if self.branch_end else "",
-             "branch_end_omega": self.branch_end.omega if self.branch_end else math.nan}
+             "branch_end_omega": self.branch_end.omega if self.branch_end else math.nan,
+             "scuff_depth_max": self.scuff_depth_max}
         e = self.edge or Edge("scan_limit", math.nan)
         d.update(e.to_dict() if self.edge else {k: (math.nan if "omega" in k or "value" in k
                                                      or "precision" in k else "")

@@ -187,3 +187,80 @@ def simulate_orbit(orbit, strides: float = 3, **kw) -> Trajectory:
     :class:`frontal.analysis.orbits.OrbitResult`), with its model, frequency and control."""
     return simulate(orbit.params, orbit.model, orbit.omega, state=orbit.state,
                     strides=strides, control=orbit.control, **kw)
+
+
+def stance_friction(orbit, rtol=None, atol=None) -> pd.DataFrame:
+    """The friction coefficient the no-slip contact needs along one stance of a cycle.
+
+    ``orbit`` is an extended-model :class:`~frontal.analysis.orbits.OrbitResult` (a
+    walking cycle). A foot's stance runs from its touchdown (as the leading foot, in
+    double support) through single support to its liftoff (as the trailing foot);
+    on the symmetric cycle that is the leading foot from touchdown to the section,
+    then the stance foot of the next half stride from the section to liftoff. One
+    row per recorded point (the integrator's steps and its dense-output points):
+    ``tau`` (s since touchdown), ``to_liftoff`` (s until liftoff), the ground
+    force's tangential ``F_t`` and normal ``F_n`` components (N) and the ratio
+    ``mu_needed`` = |F_t| / F_n. The feet do not slip in the model: where the ratio
+    exceeds a real coefficient of friction the foot would slide.
+    """
+    if orbit.model != "extended" or not orbit.exists:
+        raise ValueError(f"orbit must be a walking cycle of the extended model, got "
+                         f"{orbit.model!r} ({orbit.reason})")
+    ctx = MapContext.build(orbit.params, orbit.model, orbit.omega, orbit.control,
+                           DEFAULT_RTOL if rtol is None else rtol,
+                           DEFAULT_ATOL if atol is None else atol)
+    solve = ctx.model.extra["solve"]
+    out = ctx.flow(orbit.state, record=True)
+    n = int(out[12])
+    t, y, ph, psi = out[8][:n], out[9][:n], out[10][:n], out[11][:n]
+    i_td = next(i for i in range(1, n) if ph[i - 1] == 0 and ph[i] == 1)
+    i_lo = next(i for i in range(i_td + 1, n) if ph[i - 1] == 1 and ph[i] != 1)
+    t_td, t_lo, half = float(t[i_td]), float(t[i_lo]), 0.5 * ctx.period
+    rows = []
+    for i in range(n):
+        lam = solve(int(ph[i]), float(t[i]), y[i], float(psi[i]), ctx.p)[1]
+        if i_td <= i < i_lo:  # double support: this foot leads
+            rows.append((float(t[i]) - t_td, lam[2], lam[3]))
+        elif i >= i_lo:  # after liftoff: this foot is the stance foot until the section
+            rows.append((float(t[i]) - t_td, lam[0], lam[1]))
+        if i < i_lo:  # the next half stride, section to liftoff: the stance (trailing) foot
+            rows.append((half - t_td + float(t[i]), lam[0], lam[1]))
+    df = pd.DataFrame(rows, columns=["tau", "F_t", "F_n"]).sort_values("tau", kind="stable")
+    df = df.drop_duplicates("tau", keep="last").reset_index(drop=True)
+    df["F_t"] = df.F_t.abs()
+    df["to_liftoff"] = (half - t_td + t_lo) - df.tau
+    with np.errstate(divide="ignore", invalid="ignore"):
+        df["mu_needed"] = np.where(df.F_n > 0, df.F_t / df.F_n, np.inf)
+    return df[["tau", "to_liftoff", "F_t", "F_n", "mu_needed"]]
+
+
+def friction_summary(df: pd.DataFrame, mu=1.0) -> dict:
+    """From a :func:`stance_friction` table: ``before_liftoff``, how long (s) before liftoff
+    the needed coefficient last rises above ``mu`` (0 if it never does);
+    ``after_touchdown``, how long (s) after touchdown it stays above ``mu`` (0 if it starts
+    below); ``peak_between``, its largest value between those two windows; ``stance``, the
+    stance duration (s)."""
+    r = df.mu_needed.to_numpy()
+    tau, to_lo = df.tau.to_numpy(), df.to_liftoff.to_numpy()
+    above = r > mu
+    k = len(r) - 1
+    while k >= 0 and above[k]:
+        k -= 1
+    before = 0.0
+    if k < len(r) - 1:  # the crossing between points k and k + 1 (linear in the ratio)
+        if k < 0:
+            before = float(to_lo[0])
+        else:
+            f = (mu - r[k]) / (r[k + 1] - r[k]) if np.isfinite(r[k + 1]) else 0.0
+            before = float(to_lo[k] - f * (to_lo[k] - to_lo[k + 1]))
+    j = 0
+    while j < len(r) and above[j]:
+        j += 1
+    after = 0.0
+    if 0 < j < len(r):
+        f = (r[j - 1] - mu) / (r[j - 1] - r[j]) if np.isfinite(r[j - 1]) else 1.0
+        after = float(tau[j - 1] + f * (tau[j] - tau[j - 1]))
+    mid = r[j:k + 1] if k >= j else r[:0]
+    return {"before_liftoff": before, "after_touchdown": after,
+            "peak_between": float(np.max(mid)) if len(mid) else float("nan"),
+            "stance": float(tau[-1] + to_lo[-1]) if len(tau) else float("nan")}

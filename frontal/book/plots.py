@@ -485,7 +485,7 @@ def c18_tolerance_figure(df, summary, fig=None):
     ``df``: rows of :func:`frontal.book.studies_compare.c18_tolerance_study`;
     ``summary``: :func:`frontal.book.studies_compare.c18_by_tolerance` of it. Left: each
     set's controlled extended-model omega_s,min against rtol; an open marker where its
-    edge is named by the swing-lift margin. Right: C18's number (median of
+    lower edge is a grazing edge (an event margin reaches zero). Right: C18's number (median of
     1 - extended / fixed hip, %) against rtol, with the paper's 10-20 % band. Returns
     the figure.
     """
@@ -498,11 +498,11 @@ def c18_tolerance_figure(df, summary, fig=None):
         g = g.sort_values("rtol")
         col = f"C{j}"
         ax.plot(g.rtol, g.omega_min, "-", color=col, lw=1, label=name)
-        lift = g.edge_event.fillna("").eq("swing_lift")
-        ax.scatter(g.rtol[~lift], g.omega_min[~lift], color=col, s=22, zorder=3)
-        ax.scatter(g.rtol[lift], g.omega_min[lift], facecolors="white", edgecolors=col, s=22,
+        graze = g.edge_kind.fillna("").eq("grazing")
+        ax.scatter(g.rtol[~graze], g.omega_min[~graze], color=col, s=22, zorder=3)
+        ax.scatter(g.rtol[graze], g.omega_min[graze], facecolors="white", edgecolors=col, s=22,
                    zorder=3)
-    ax.scatter([], [], facecolors="white", edgecolors="k", s=22, label="edge: swing lift")
+    ax.scatter([], [], facecolors="white", edgecolors="k", s=22, label="edge: grazing")
     ax.set_xscale("log")
     ax.set_xlabel("integrator rtol (atol = rtol / 100)")
     ax.set_ylabel(OMEGA_LABEL)

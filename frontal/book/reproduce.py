@@ -293,6 +293,7 @@ STUDIES = [
     ("frontal.book.studies_compare", "gain_study", {}),
     ("frontal.book.studies_compare", "leg_mass_offset_study", {}),
     ("frontal.book.studies_compare", "c18_tolerance_study", {}),
+    ("frontal.book.studies_extended", "friction_study", {}),
     ("frontal.book.studies_maps", "map_study", {}),
     ("frontal.book.studies_maps", "design_study", {}),
     ("frontal.book.studies_edges", "edge_margin_study", {}),

@@ -109,11 +109,12 @@ C18_TOLERANCES = (1e-9, 1e-10, 1e-11, 1e-12)
 
 def tolerance_row(params, model, control, rtol) -> dict:
     """One search at integrator tolerance ``rtol`` (atol = rtol / 100): ``rtol``,
-    ``omega_min``, the kind and event of its edge, the bands and the maps it took."""
+    ``omega_min``, the kind and event of its edge, the bands, the deepest scuff of the
+    released foot along the branch (m) and the maps it took."""
     r = min_stride_frequency(params, model, control=control, rtol=rtol, atol=rtol * 1e-2)
     return {"rtol": rtol, "omega_min": r.omega, "edge_kind": r.edge.kind if r.edge else "",
             "edge_event": (r.edge.event or "") if r.edge else "", "bands": r.bands_text(),
-            "n_bands": r.n_bands, "nmaps": r.nmaps}
+            "n_bands": r.n_bands, "scuff_depth_max": r.scuff_depth_max, "nmaps": r.nmaps}
 
 
 def _c18_point(item) -> dict:
@@ -135,7 +136,8 @@ def c18_tolerance_study(recompute=False, quick=False, executor=None):
 
     def compute():
         out = map_points(_c18_point, items, executor=executor, progress=False)
-        return out[["rtol", "set", "model", "omega_min", "edge_kind", "edge_event", "nmaps"]]
+        return out[["rtol", "set", "model", "omega_min", "edge_kind", "edge_event",
+                    "scuff_depth_max", "nmaps"]]
 
     return cached("c18_tolerance", {"rtol": list(tols), "atol": "rtol / 100",
                                     "sets": list(_sets(quick))}, compute,
@@ -146,13 +148,13 @@ def c18_by_tolerance(df: pd.DataFrame) -> pd.DataFrame:
     """Per rtol of a :func:`c18_tolerance_study` table: C18's number (median over the sets of
     1 - extended / fixed hip, %, both controlled), whether the extended model stays above the
     fixed ankle in every set, the verdict under the ledger's criterion, and how many of the
-    extended model's edges are named by the swing-lift margin."""
+    extended model's edges are grazing edges."""
     rows = []
     for rtol, g in df.groupby("rtol", sort=False):
         med, short, v = c18_verdict(g)
         ext = g[g.model == "extended"]
         rows.append({"rtol": float(rtol), "median_pct": med, "above_fixed_ankle": short,
-                     "verdict": v, "swing_lift_edges": int((ext.edge_event == "swing_lift").sum()),
+                     "verdict": v, "grazing_edges": int((ext.edge_kind == "grazing").sum()),
                      "sets": int(len(ext))})
     return pd.DataFrame(rows).sort_values("rtol", ascending=False, ignore_index=True)
 

@@ -285,47 +285,109 @@ def liftoff_tangency_study(recompute=False, quick=False):
     return _cached("liftoff_tangency", p, compute, recompute, quick)
 
 
-TOLERANCES = (1e-9, 1e-10, 1e-11, 1e-12)
+TOLERANCES = (1e-8, 1e-9, 1e-10, 1e-11, 1e-12)
 """Integrator rtol values of :func:`tolerance_study` (atol = rtol / 100); 1e-10 is the default."""
 
-TOLERANCE_CASES = (("fixed hip, passive", "fixed_hip", False),
-                   ("fixed ankle, passive", "fixed_ankle", False),
-                   ("extended, passive", "extended", False),
-                   ("extended, stance PD", "extended", True))
-"""(case, model, stance PD at the paper's gains) searched at every tolerance."""
+TOLERANCE_CASES = (("fixed hip, passive", "benchmark", "fixed_hip", False),
+                   ("fixed ankle, passive", "benchmark", "fixed_ankle", False),
+                   ("extended, passive", "benchmark", "extended", False),
+                   ("extended, stance PD", "benchmark", "extended", True),
+                   ("light-soft extended, passive", "light_soft", "extended", False),
+                   ("light-soft extended, stance PD", "light_soft", "extended", True))
+"""(case, parameter set, model, stance PD at the paper's gains) searched at every tolerance:
+the benchmark and chapter 10's light-soft set (:data:`frontal.book.studies_extended.PARAM_SETS`)."""
+
+TOLERANCE_AGREEMENT = 0.01
+"""rad/s: how closely omega_s,min must agree across :data:`TOLERANCES` to count as converged
+(the search locates edges to 0.01 rad/s)."""
+
+
+def _tolerance_params(name):
+    from .studies_extended import PARAM_SETS
+
+    return BENCHMARK if name == "benchmark" else PARAM_SETS[name]
 
 
 def _tolerance_point(item) -> dict:
     from .studies_compare import gain_control, tolerance_row
 
-    case, model, active, rtol = item
+    case, name, model, active, rtol = item
     control = gain_control(model, 1.0) if active else None
-    return {"case": case, "model": model, "stance_pd": active,
-            **tolerance_row(BENCHMARK, model, control, rtol)}
+    return {"case": case, "set": name, "model": model, "stance_pd": active,
+            **tolerance_row(_tolerance_params(name), model, control, rtol)}
 
 
 def tolerance_study(recompute=False, quick=False, executor=None):
-    """omega_s,min of the benchmark searches at integrator tolerances 1e-9 ... 1e-12.
+    """omega_s,min of the benchmark and light-soft searches at integrator tolerances 1e-8 ... 1e-12.
 
     The modelling conventions expect results to converge as the tolerance
     tightens; one row per (case, rtol) of :data:`TOLERANCE_CASES` x
-    :data:`TOLERANCES` with omega_s,min, its lower edge and the bands.
+    :data:`TOLERANCES` with omega_s,min, its lower edge, the bands and the
+    deepest scuff of the released foot. :func:`tolerance_summary` gives each
+    case's spread.
     """
     from .studies import _cached
     from ..analysis.sweeps import map_points
 
-    tols = TOLERANCES[:3] if quick else TOLERANCES
-    cases = TOLERANCE_CASES[2:] if quick else TOLERANCE_CASES
-    items = [(c, m, a, t) for c, m, a in cases for t in tols]
+    tols = TOLERANCES[1:4] if quick else TOLERANCES
+    cases = TOLERANCE_CASES[2:4] if quick else TOLERANCE_CASES
+    items = [(c, n, m, a, t) for c, n, m, a in cases for t in tols]
 
     def compute():
         out = map_points(_tolerance_point, items, executor=executor, progress=False,
-                         key=lambda it: (it[0], it[3]))
+                         key=lambda it: (it[0], it[4]))
         return out.drop(columns=[c for c in ("ok", "time_s", "error") if c in out])
 
-    p = {"params": BENCHMARK, "cases": [list(c) for c in cases], "rtol": list(tols),
-         "atol": "rtol / 100"}
+    p = {"params": {n: _tolerance_params(n) for n in dict.fromkeys(c[1] for c in cases)},
+         "cases": [list(c) for c in cases], "rtol": list(tols), "atol": "rtol / 100"}
     return _cached("edge_tolerance", p, compute, recompute, quick)
+
+
+def tolerance_summary(df: pd.DataFrame) -> pd.DataFrame:
+    """Per case of a :func:`tolerance_study` table: the range of omega_s,min over the
+    tolerances (rad/s), its edge kinds, whether it agrees to :data:`TOLERANCE_AGREEMENT`
+    with one edge kind (``converged``), and the deepest scuff (m)."""
+    rows = []
+    for case, g in df.groupby("case", sort=False):
+        kinds = list(dict.fromkeys(str(k) for k in g.edge_kind))
+        spread = float(g.omega_min.max() - g.omega_min.min())
+        rows.append({"case": case, "omega_min_low": float(g.omega_min.min()),
+                     "omega_min_high": float(g.omega_min.max()), "spread": spread,
+                     "edge_kinds": ", ".join(kinds),
+                     "converged": bool(spread <= TOLERANCE_AGREEMENT and len(kinds) == 1
+                                       and g.omega_min.notna().all()),
+                     "scuff_depth_max": float(g.scuff_depth_max.max())
+                     if "scuff_depth_max" in g else float("nan")})
+    return pd.DataFrame(rows)
+
+
+SCUFF_COLUMNS = ("scuff_depth_max", "scuff_depth")
+"""Columns of the cached tables that hold the released foot's scuff depth (m): per search,
+the deepest along its branch; per orbit, its own."""
+
+
+def largest_scuff(quick=False, directory=None) -> dict:
+    """The deepest scuff of the released foot (m) in every cached table of the book that
+    records it: ``{"depth": m, "study": cache name, "n_tables": tables read}`` (depth nan
+    when none records it)."""
+    probe = Cache("largest_scuff", quick=quick, directory=directory)
+    suffix = ".quick.csv" if quick else ".csv"
+    best, where, n = float("nan"), "", 0
+    for path in sorted(probe.dir.glob("*.csv")):
+        if quick != path.name.endswith(".quick.csv"):
+            continue
+        try:
+            df = pd.read_csv(path)
+        except (pd.errors.ParserError, UnicodeDecodeError, pd.errors.EmptyDataError):
+            continue
+        cols = [c for c in SCUFF_COLUMNS if c in df]
+        if not cols:
+            continue
+        n += 1
+        v = pd.to_numeric(df[cols].stack(), errors="coerce").max()
+        if pd.notna(v) and not (v <= best):
+            best, where = float(v), path.name[:-len(suffix)]
+    return {"depth": best, "study": where, "n_tables": n}
 
 
 # --------------------------------------------------------------------------

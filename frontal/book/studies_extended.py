@@ -207,3 +207,67 @@ if __name__ == "__main__":  # pragma: no cover
     out = "/tmp/compare_%s.csv" % ("active" if act else "passive")
     df.to_csv(out, index=False)
     print("wrote", out)
+
+
+# ------------------------------------------------ friction the no-slip contact needs
+FRICTION_MU = 1.0
+"""Coefficient of friction against which the needed |F_t| / F_n is compared (a generous
+one: rubber on dry concrete is about 0.6-0.9)."""
+
+
+def _friction_point(item) -> pd.DataFrame:
+    from ..analysis.orbits import periodic_orbit
+    from ..analysis.simulation import stance_friction
+    from .studies import REF_FACTOR
+
+    name, active = item
+    params = PARAM_SETS[name]
+    omega = REF_FACTOR * (params.natural_frequency + params.pendulum_frequency)
+    control = ACTIVE_CONTROL["extended"] if active else None
+    r = periodic_orbit(params, "extended", omega, control=control, describe_orbit=False)
+    if not r.exists:
+        return pd.DataFrame([{"set": name, "stance_pd": active, "omega": omega,
+                              "status": r.reason}])
+    df = stance_friction(r)
+    df.insert(0, "set", name)
+    df.insert(1, "stance_pd", active)
+    df.insert(2, "omega", omega)
+    df["status"] = "ok"
+    return df
+
+
+def friction_study(recompute=False, quick=False):
+    """The friction coefficient the extended model's no-slip contact needs along a stance,
+    for every set of :data:`PARAM_SETS`, passive and with the paper's stance PDs, at the
+    reference frequency 1.3 (omega_n + omega_p): one row per recorded point of each
+    stance (:func:`frontal.analysis.simulation.stance_friction`); :func:`friction_table`
+    summarises it."""
+    from .studies import _cached
+
+    names = list(PARAM_SETS)[:2] if quick else list(PARAM_SETS)
+    items = [(n, a) for n in names for a in (False, True)]
+
+    def compute():
+        return pd.concat([_friction_point(it) for it in items], ignore_index=True)
+
+    p = {"sets": {n: PARAM_SETS[n].to_dict() for n in names}, "control": ACTIVE_CONTROL["extended"],
+         "omega": "1.3 (omega_n + omega_p)"}
+    return _cached("stance_friction", p, compute, recompute, quick)
+
+
+def friction_table(df: pd.DataFrame, mu=FRICTION_MU) -> pd.DataFrame:
+    """Per (set, stance PD) of a :func:`friction_study` table: the stance time (s), from how
+    long before liftoff (ms) and until how long after touchdown (ms) the needed
+    coefficient exceeds ``mu``, and its largest value in between."""
+    from ..analysis.simulation import friction_summary
+
+    rows = []
+    for (name, active), g in df.groupby(["set", "stance_pd"], sort=False):
+        if "mu_needed" not in g or g.mu_needed.isna().all():
+            continue
+        s = friction_summary(g.sort_values("tau"), mu)
+        rows.append({"set": name, "stance_pd": bool(active), "omega": float(g.omega.iloc[0]),
+                     "stance_s": s["stance"], "before_liftoff_ms": 1e3 * s["before_liftoff"],
+                     "after_touchdown_ms": 1e3 * s["after_touchdown"],
+                     "mu_peak_between": s["peak_between"]})
+    return pd.DataFrame(rows)

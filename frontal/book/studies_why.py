@@ -1166,10 +1166,20 @@ def _c18_tolerance_clause(tol: pd.DataFrame | None) -> str:
     same = (f"the verdict is \"{verdicts[0]}\" at every one of them" if len(verdicts) == 1 else
             "the verdict changes (" + ", ".join(f"{r.verdict} at {e(r.rtol)}"
                                                  for r in t.itertuples()) + ")")
+    spread = float(t.median_pct.max() - t.median_pct.min())
+    if spread < C18_CONVERGED_PCT:
+        return (f" C18's number does not depend on the integrator tolerance: from rtol "
+                f"{e(lo.rtol)} to {e(hi.rtol)} the controlled extended model's median distance "
+                f"below the controlled fixed hip stays within {spread:.2f} percentage points of "
+                f"{hi.median_pct:+.1f} %; {same}.")
     return (f" C18's number depends on the integrator tolerance: from rtol {e(lo.rtol)} to "
             f"{e(hi.rtol)} the controlled extended model's median distance below the controlled "
-            f"fixed hip moves from {lo.median_pct:+.1f} % to {hi.median_pct:+.1f} %, as its edges "
-            f"named by the swing-lift margin rise with the tolerance; {same}.")
+            f"fixed hip moves from {lo.median_pct:+.1f} % to {hi.median_pct:+.1f} %; {same}.")
+
+
+C18_CONVERGED_PCT = 0.1
+"""Largest spread (percentage points) of C18's number across the tolerances that the why
+sentence calls independent of the tolerance (0.01 rad/s at 14 rad/s is 0.07 %)."""
 
 
 def why_by_edges(df: pd.DataFrame, group, metric, label: str) -> str:
