@@ -80,8 +80,9 @@ def test_cycle_does_not_depend_on_the_clearance_where_the_foot_rises_at_once(mod
     assert np.allclose(a.state, b.state, rtol=0, atol=1e-7)
     assert np.allclose(np.sort(np.abs(a.multipliers)), np.sort(np.abs(b.multipliers)),
                        atol=1e-6)
-    assert a.margins["clearance_before_section"].value > \
-        b.margins["clearance_before_section"].value > 0
+    # the lower clearance is reached earlier, so longer before the section
+    assert b.margins["clearance_before_section"].value > \
+        a.margins["clearance_before_section"].value > 0
 
 
 def test_a_foot_still_below_the_clearance_at_the_section_is_not_a_walking_cycle():
@@ -135,3 +136,24 @@ def test_scuff_depth_is_zero_where_the_released_foot_rises_at_once():
     r = periodic_orbit(BENCHMARK, "fixed_hip", 20.0, describe_orbit=False)
     assert r.scuff_depth == 0.0
     assert r.to_dict()["scuff_depth"] == 0.0
+
+
+@pytest.mark.parametrize("name,active", [("benchmark", False), ("benchmark", True),
+                                         ("light_soft", False), ("light_soft", True)])
+def test_extended_min_frequency_converges_as_the_tolerance_tightens(name, active):
+    """The acceptance of the released-foot rule: the extended model's omega_s,min and the
+    kind of its lower edge agree across rtol 1e-8 ... 1e-12 to 0.01 rad/s (benchmark and
+    light-soft sets, passive and with the paper's stance PDs)."""
+    from frontal import min_stride_frequency
+    from frontal.book.studies_edges import TOLERANCE_AGREEMENT, TOLERANCES
+
+    params = BENCHMARK if name == "benchmark" else LIGHT_SOFT
+    res = [min_stride_frequency(params, "extended", control=ACTIVE["extended"] if active
+                                else None, rtol=rtol, atol=rtol * 1e-2)
+           for rtol in TOLERANCES]
+    omegas = [r.omega for r in res]
+    kinds = {r.edge.kind for r in res}
+    assert all(np.isfinite(omegas)) and len(kinds) == 1, (omegas, kinds)
+    assert max(omegas) - min(omegas) <= TOLERANCE_AGREEMENT, omegas
+    assert "solver_failure" not in kinds
+    assert TOLERANCE_AGREEMENT == 0.01 and TOLERANCES == (1e-8, 1e-9, 1e-10, 1e-11, 1e-12)

@@ -238,7 +238,7 @@ def friction_summary(df: pd.DataFrame, mu=1.0) -> dict:
     """From a :func:`stance_friction` table: ``before_liftoff``, how long (s) before liftoff
     the needed coefficient last rises above ``mu`` (0 if it never does);
     ``after_touchdown``, how long (s) after touchdown it stays above ``mu`` (0 if it starts
-    below); ``peak_between``, its largest value between those two windows; ``stance``, the
+    below); ``median``, its median over the recorded points of the stance; ``stance``, the
     stance duration (s)."""
     r = df.mu_needed.to_numpy()
     tau, to_lo = df.tau.to_numpy(), df.to_liftoff.to_numpy()
@@ -260,7 +260,6 @@ def friction_summary(df: pd.DataFrame, mu=1.0) -> dict:
     if 0 < j < len(r):
         f = (r[j - 1] - mu) / (r[j - 1] - r[j]) if np.isfinite(r[j - 1]) else 1.0
         after = float(tau[j - 1] + f * (tau[j] - tau[j - 1]))
-    mid = r[j:k + 1] if k >= j else r[:0]
     return {"before_liftoff": before, "after_touchdown": after,
-            "peak_between": float(np.max(mid)) if len(mid) else float("nan"),
+            "median": float(np.median(r)) if len(r) else float("nan"),
             "stance": float(tau[-1] + to_lo[-1]) if len(tau) else float("nan")}

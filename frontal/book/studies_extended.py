@@ -258,7 +258,7 @@ def friction_study(recompute=False, quick=False):
 def friction_table(df: pd.DataFrame, mu=FRICTION_MU) -> pd.DataFrame:
     """Per (set, stance PD) of a :func:`friction_study` table: the stance time (s), from how
     long before liftoff (ms) and until how long after touchdown (ms) the needed
-    coefficient exceeds ``mu``, and its largest value in between."""
+    coefficient exceeds ``mu``, and its median over the stance."""
     from ..analysis.simulation import friction_summary
 
     rows = []
@@ -269,5 +269,5 @@ def friction_table(df: pd.DataFrame, mu=FRICTION_MU) -> pd.DataFrame:
         rows.append({"set": name, "stance_pd": bool(active), "omega": float(g.omega.iloc[0]),
                      "stance_s": s["stance"], "before_liftoff_ms": 1e3 * s["before_liftoff"],
                      "after_touchdown_ms": 1e3 * s["after_touchdown"],
-                     "mu_peak_between": s["peak_between"]})
+                     "mu_median": s["median"]})
     return pd.DataFrame(rows)
