@@ -133,10 +133,12 @@ class MinFrequencyResult:
     def scuff_depth_max(self) -> float:
         """The deepest scuff (m) of the released foot over every walking cycle the search
         solved (:attr:`frontal.analysis.orbits.OrbitResult.scuff_depth`); nan if none."""
-        b = self.branch
-        if b is None or "scuff_depth" not in b or not b.scuff_depth.notna().any():
-            return math.nan
-        return float(b.scuff_depth.max())
+        return _scuff_max(self.branch, stable=False)
+
+    @property
+    def scuff_depth_max_stable(self) -> float:
+        """:attr:`scuff_depth_max` over the stable cycles only (nan if none)."""
+        return _scuff_max(self.branch, stable=True)
 
     @functools.cached_property
     def steps(self) -> pd.DataFrame:
@@ -201,7 +203,8 @@ class MinFrequencyResult:
              "branch_end": self.branch_end.kind if self.branch_end else "",
              "branch_end_event": (self.branch_end.event or "") if self.branch_end else "",
              "branch_end_omega": self.branch_end.omega if self.branch_end else math.nan,
-             "scuff_depth_max": self.scuff_depth_max}
+             "scuff_depth_max": self.scuff_depth_max,
+             "scuff_depth_max_stable": self.scuff_depth_max_stable}
         e = self.edge or Edge("scan_limit", math.nan)
         d.update(e.to_dict() if self.edge else {k: (math.nan if "omega" in k or "value" in k
                                                      or "precision" in k else "")
@@ -232,6 +235,15 @@ class MinFrequencyResult:
         return (f"MinFrequencyResult({self.model}: omega_min={self.omega:.3f} rad/s "
                 f"({self.omega_hz:.3f} Hz), edge={self.crossing}{ev}, "
                 f"upper_edge={self.upper_edge:.3f}, bands={self.n_bands})")
+
+
+def _scuff_max(b, stable) -> float:
+    """The deepest scuff (m) in a branch table's ``scuff_depth`` column (stable rows only
+    if ``stable``); nan when there is none."""
+    if b is None or "scuff_depth" not in b:
+        return math.nan
+    v = b.scuff_depth[b.stable.astype(bool)] if stable else b.scuff_depth
+    return float(v.max()) if v.notna().any() else math.nan
 
 
 def _dominant(r: OrbitResult):

@@ -110,11 +110,12 @@ C18_TOLERANCES = (1e-9, 1e-10, 1e-11, 1e-12)
 def tolerance_row(params, model, control, rtol) -> dict:
     """One search at integrator tolerance ``rtol`` (atol = rtol / 100): ``rtol``,
     ``omega_min``, the kind and event of its edge, the bands, the deepest scuff of the
-    released foot along the branch (m) and the maps it took."""
+    released foot along the branch and over its stable cycles (m) and the maps it took."""
     r = min_stride_frequency(params, model, control=control, rtol=rtol, atol=rtol * 1e-2)
     return {"rtol": rtol, "omega_min": r.omega, "edge_kind": r.edge.kind if r.edge else "",
             "edge_event": (r.edge.event or "") if r.edge else "", "bands": r.bands_text(),
-            "n_bands": r.n_bands, "scuff_depth_max": r.scuff_depth_max, "nmaps": r.nmaps}
+            "n_bands": r.n_bands, "scuff_depth_max": r.scuff_depth_max,
+            "scuff_depth_max_stable": r.scuff_depth_max_stable, "nmaps": r.nmaps}
 
 
 def _c18_point(item) -> dict:
@@ -137,7 +138,7 @@ def c18_tolerance_study(recompute=False, quick=False, executor=None):
     def compute():
         out = map_points(_c18_point, items, executor=executor, progress=False)
         return out[["rtol", "set", "model", "omega_min", "edge_kind", "edge_event",
-                    "scuff_depth_max", "nmaps"]]
+                    "scuff_depth_max", "scuff_depth_max_stable", "nmaps"]]
 
     return cached("c18_tolerance", {"rtol": list(tols), "atol": "rtol / 100",
                                     "sets": list(_sets(quick))}, compute,

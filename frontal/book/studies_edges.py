@@ -346,7 +346,8 @@ def tolerance_study(recompute=False, quick=False, executor=None):
 def tolerance_summary(df: pd.DataFrame) -> pd.DataFrame:
     """Per case of a :func:`tolerance_study` table: the range of omega_s,min over the
     tolerances (rad/s), its edge kinds, whether it agrees to :data:`TOLERANCE_AGREEMENT`
-    with one edge kind (``converged``), and the deepest scuff (m)."""
+    with one edge kind (``converged``), and the deepest scuff (m) along the branches and
+    over their stable cycles."""
     rows = []
     for case, g in df.groupby("case", sort=False):
         kinds = list(dict.fromkeys(str(k) for k in g.edge_kind))
@@ -357,22 +358,38 @@ def tolerance_summary(df: pd.DataFrame) -> pd.DataFrame:
                      "converged": bool(spread <= TOLERANCE_AGREEMENT and len(kinds) == 1
                                        and g.omega_min.notna().all()),
                      "scuff_depth_max": float(g.scuff_depth_max.max())
-                     if "scuff_depth_max" in g else float("nan")})
+                     if "scuff_depth_max" in g else float("nan"),
+                     "scuff_depth_max_stable": float(g.scuff_depth_max_stable.max())
+                     if "scuff_depth_max_stable" in g else float("nan")})
     return pd.DataFrame(rows)
 
 
-SCUFF_COLUMNS = ("scuff_depth_max", "scuff_depth")
-"""Columns of the cached tables that hold the released foot's scuff depth (m): per search,
-the deepest along its branch; per orbit, its own."""
+def _scuff_values(df: pd.DataFrame, stable: bool) -> pd.Series:
+    """The scuff depths (m) a cached table records: per search, the deepest along its
+    branch (``scuff_depth_max``) or over its stable cycles (``scuff_depth_max_stable``);
+    per orbit, its own (``scuff_depth``, with its ``stable`` column)."""
+    parts = []
+    col = "scuff_depth_max_stable" if stable else "scuff_depth_max"
+    if col in df:
+        parts.append(pd.to_numeric(df[col], errors="coerce"))
+    if "scuff_depth" in df:
+        v = pd.to_numeric(df["scuff_depth"], errors="coerce")
+        if stable:
+            v = v[df["stable"].astype(str).str.lower().isin(["true", "1", "1.0"])] \
+                if "stable" in df else v.iloc[:0]
+        parts.append(v)
+    return pd.concat(parts) if parts else pd.Series(dtype=float)
 
 
 def largest_scuff(quick=False, directory=None) -> dict:
     """The deepest scuff of the released foot (m) in every cached table of the book that
-    records it: ``{"depth": m, "study": cache name, "n_tables": tables read}`` (depth nan
-    when none records it)."""
+    records it: ``depth`` over every cycle found (unstable ones too) and ``depth_stable``
+    over the stable cycles, with the cache names ``study`` and ``study_stable`` they are
+    in, and ``n_tables`` read (depths nan when no table records them)."""
     probe = Cache("largest_scuff", quick=quick, directory=directory)
     suffix = ".quick.csv" if quick else ".csv"
-    best, where, n = float("nan"), "", 0
+    out = {"depth": float("nan"), "study": "", "depth_stable": float("nan"),
+           "study_stable": "", "n_tables": 0}
     for path in sorted(probe.dir.glob("*.csv")):
         if quick != path.name.endswith(".quick.csv"):
             continue
@@ -380,14 +397,15 @@ def largest_scuff(quick=False, directory=None) -> dict:
             df = pd.read_csv(path)
         except (pd.errors.ParserError, UnicodeDecodeError, pd.errors.EmptyDataError):
             continue
-        cols = [c for c in SCUFF_COLUMNS if c in df]
-        if not cols:
+        if not any(c in df for c in ("scuff_depth_max", "scuff_depth")):
             continue
-        n += 1
-        v = pd.to_numeric(df[cols].stack(), errors="coerce").max()
-        if pd.notna(v) and not (v <= best):
-            best, where = float(v), path.name[:-len(suffix)]
-    return {"depth": best, "study": where, "n_tables": n}
+        out["n_tables"] += 1
+        for key, stable in (("depth", False), ("depth_stable", True)):
+            v = _scuff_values(df, stable).max()
+            if pd.notna(v) and not (v <= out[key]):
+                out[key] = float(v)
+                out["study" + key[5:]] = path.name[:-len(suffix)]
+    return out
 
 
 # --------------------------------------------------------------------------
