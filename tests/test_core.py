@@ -118,7 +118,8 @@ def test_touchdown_and_liftoff_are_located(model):
     tr = simulate(BENCHMARK, model, 20.0, state=r.state, strides=2)
     assert tr.status == 0
     kinds = [k for _, k in tr.events]
-    assert kinds[:4] == ["touchdown", "liftoff", "touchdown", "liftoff"]
+    # the released foot clears h_c after each liftoff (then touchdown is armed)
+    assert kinds[:6] == ["touchdown", "liftoff", "clearance"] * 2
     df = tr.to_frame()
     t_td = tr.events[0][0]
     at = df[np.isclose(df.t, t_td, atol=1e-12)]

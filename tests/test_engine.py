@@ -125,8 +125,8 @@ def test_events_are_still_located_inside_clipped_steps(model):
     ctx, x = _cycle(model)
     tight = MapContext.build(BENCHMARK, model, 20.0, rtol=1e-13, atol=1e-15)
     a, b = ctx.flow(x), tight.flow(x)
-    assert a[15] == b[15] == 2
-    assert np.max(np.abs(a[13][:2] - b[13][:2])) < 1e-9
+    assert a[15] == b[15] == 3  # touchdown, stance switch, the released foot clearing h_c
+    assert np.max(np.abs(a[13][:3] - b[13][:3])) < 1e-9
 
 
 # a toy model for the generic engine: y0' = dl_n/dt on the stance clock, y1' = 1 (the
@@ -251,7 +251,8 @@ def single_support():
     support, before any breakpoint) up to which the flow is smooth."""
     ctx, x = _cycle("fixed_hip")
     out = ctx.flow(x)
-    assert out[15] == 2 and list(out[14][:2]) == [1, 2]  # touchdown, stance switch
+    # touchdown, stance switch, the released foot clearing h_c
+    assert out[15] == 3 and list(out[14][:3]) == [1, 2, 3]
     ev_t = out[13][:2].copy()
     t1 = 0.95 * min(ev_t[0], next_breakpoint(0.0, ctx.psi0, ctx.p))
     return ctx, x, ev_t, t1
@@ -296,7 +297,7 @@ def test_events_located_on_the_dense_output_agree_with_a_tight_run(single_suppor
     ctx, x, ev_t, _ = single_support
     tight = MapContext.build(BENCHMARK, "fixed_hip", 20.0, rtol=1e-13, atol=1e-15)
     out = tight.flow(x)
-    assert out[15] == 2
+    assert out[15] == 3
     assert np.max(np.abs(out[13][:2] - ev_t)) < 1e-11
     # and so does the state at the touchdown, on the dense output
 

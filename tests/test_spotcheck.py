@@ -263,11 +263,10 @@ def _edge_tolerance(key):
     from frontal.book.studies_edges import TOLERANCE_CASES, _tolerance_point
 
     df, _ = _table(key)
-    active = {c: a for c, _, a in TOLERANCE_CASES}
-    models = {c: m for c, m, _ in TOLERANCE_CASES}
+    cases = {c: (n, m, a) for c, n, m, a in TOLERANCE_CASES}
     rows = _picks(df)
     for _, row in rows.iterrows():
-        ours = _tolerance_point((row.case, models[row.case], active[row.case], float(row.rtol)))
+        ours = _tolerance_point((row.case, *cases[row.case], float(row.rtol)))
         _same_edge(ours["omega_min"], float(row.omega_min), 0.01)
         assert ours["edge_kind"] == row.edge_kind, (row.case, row.rtol, ours["edge_kind"])
     return len(rows)
@@ -311,6 +310,20 @@ def _c18_tolerance(key):
     return len(rows)
 
 
+def _stance_friction(key):
+    """One stance (the first set and control in the table) computed again (chapter 10)."""
+    from frontal.book.studies_extended import _friction_point
+
+    df, _ = _table(key)
+    row = df.iloc[0]
+    ours = _friction_point((row.set, bool(row.stance_pd)))
+    theirs = df[(df.set == row.set) & (df.stance_pd == row.stance_pd)]
+    assert len(ours) == len(theirs)
+    for col in ("tau", "F_t", "F_n"):
+        assert np.allclose(ours[col].to_numpy(), theirs[col].to_numpy(), rtol=1e-6, atol=1e-6)
+    return 1
+
+
 CHECKS = {
     **{k: _sweep_rows for k in ("mass_sweep", "inertia_sweep", "stiffness_sweep",
                                 "leg_length_sweep", "hip_width_sweep", "random_models_seed1",
@@ -326,7 +339,7 @@ CHECKS = {
     "linear_cohort_seed1": _linear_edges, "linear_scaling": _linear_edges,
     "why_gains": _why_gains, "edge_margins": _edge_margins, "why_inverse": _why_inverse,
     "liftoff_tangency": _liftoff_tangency, "edge_tolerance": _edge_tolerance,
-    "sampling": _sampling, "c18_tolerance": _c18_tolerance,
+    "sampling": _sampling, "c18_tolerance": _c18_tolerance, "stance_friction": _stance_friction,
 }
 
 COMMITTED = sorted(p.stem for p in Path(DATA_DIR).glob("*.json") if not p.stem.endswith(".quick"))

@@ -240,3 +240,7 @@ def test_c18_clause_says_whether_the_verdict_depends_on_the_tolerance():
     changed = _c18_tolerance_clause(tol)
     assert "the verdict changes (partly at 1e-9, not at 1e-10, not at 1e-12)" in changed
     assert _c18_tolerance_clause(None) == "" and _c18_tolerance_clause(tol.iloc[:1]) == ""
+    flat = tol.assign(median_pct=[7.47, 7.48, 7.47], verdict="partly")
+    text = _c18_tolerance_clause(flat)
+    assert "does not depend on the integrator tolerance" in text and "+7.5 %" in text
+    assert "0.01 percentage points" in text

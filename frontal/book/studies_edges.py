@@ -6,8 +6,10 @@
 * :func:`liftoff_tangency_study`: the extended benchmark's cycle followed
   from both sides into the gap near 16.2 rad/s where it is lost (the
   trailing leg's liftoff grazes), cached.
-* :func:`tolerance_study`: omega_s,min of the benchmark searches as the
-  integrator tolerance tightens, cached.
+* :func:`tolerance_study`: omega_s,min of the benchmark searches, and of the
+  extended model on the light-soft set, as the integrator tolerance tightens,
+  cached; :func:`tolerance_summary` per case, :func:`largest_scuff` over every
+  cached table.
 * :func:`edge_kinds`: the count of lower-edge kinds in every cached study.
 * :func:`rule_comparison`: the ledger's verdicts for claims C14-C19 with
   omega_s,min from the lowest stable band (the baseline) and from the first

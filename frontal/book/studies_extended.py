@@ -1,5 +1,6 @@
 """Comparison of the three models (paper "Comparison with the Extended Model",
-"Combination with Active Stance Phase Control"; claims C14-C18).
+"Combination with Active Stance Phase Control"; claims C14-C18), and the friction the
+extended model's no-slip contact needs (:func:`friction_study`).
 
 :func:`compare_models` computes omega_s,min for each parameter set and model,
 passive or with the paper's active stance control, and returns one DataFrame
