@@ -144,7 +144,7 @@ def test_newton_on_total_system(orbit):
         if phase == 1:
             assert lam[3] > 0.0  # the leading foot carries load
         checked.add(int(phase))
-    assert checked == {0, 1}
+    assert checked == {0, 1, 2}  # phase 2: single support before the released foot clears h_c
 
 
 # --------------------------------------------------------------- impact
@@ -176,7 +176,8 @@ def test_liftoff_where_normal_force_crosses_zero(orbit):
     """At the stance switch the trailing foot's normal force is 0 (|lam| < 1e-6 N), positive before."""
     r, ctx, ts, ys, ph, ps = orbit
     p = ctx.p
-    sw = [k for k in range(len(ph) - 1) if ph[k] == 1 and ph[k + 1] == 0]
+    # liftoff: double support to single support with the released foot below h_c
+    sw = [k for k in range(len(ph) - 1) if ph[k] == 1 and ph[k + 1] == 2]
     assert len(sw) == 1
     k = sw[0]
     lam_at = E.solve(1, ts[k], ys[k], ps[k], p)[1][1]
