@@ -221,8 +221,8 @@ def stance_friction(orbit, rtol=None, atol=None) -> pd.DataFrame:
         lam = solve(int(ph[i]), float(t[i]), y[i], float(psi[i]), ctx.p)[1]
         if i_td <= i < i_lo:  # double support: this foot leads
             rows.append((float(t[i]) - t_td, lam[2], lam[3]))
-        elif i >= i_lo:  # after liftoff: this foot is the stance foot until the section
-            rows.append((float(t[i]) - t_td, lam[0], lam[1]))
+        elif i >= i_lo and t[i] < half:  # after liftoff: the stance foot until the section
+            rows.append((float(t[i]) - t_td, lam[0], lam[1]))  # (where the next half starts)
         if i < i_lo:  # the next half stride, section to liftoff: the stance (trailing) foot
             rows.append((half - t_td + float(t[i]), lam[0], lam[1]))
     df = pd.DataFrame(rows, columns=["tau", "F_t", "F_n"]).sort_values("tau", kind="stable")
