@@ -160,6 +160,17 @@ class MinFrequencyResult:
     def n_bands(self) -> int:
         return len(self.bands)
 
+    @property
+    def scuff_depth_max(self) -> float:
+        """The deepest scuff (m) of the released foot over every walking cycle the search
+        solved (:attr:`frontal.analysis.orbits.OrbitResult.scuff_depth`); nan if none."""
+        return _scuff_max(self.branch, stable=False)
+
+    @property
+    def scuff_depth_max_stable(self) -> float:
+        """:attr:`scuff_depth_max` over the stable cycles only (nan if none)."""
+        return _scuff_max(self.branch, stable=True)
+
     @functools.cached_property
     def steps(self) -> pd.DataFrame:
         """Every step of the sampled branch, top down: ``omega_from`` (the accepted orbit
@@ -230,7 +241,9 @@ class MinFrequencyResult:
              "branch_end_omega": self.branch_end.omega if self.branch_end else math.nan,
              "omega_min_scan": self.omega_min_scan, "lowest_scanned": self.lowest_scanned,
              "resolution": self.resolution, "width": self.width, "step": self.step,
-             "max_step": self.max_step}
+             "max_step": self.max_step,
+             "scuff_depth_max": self.scuff_depth_max,
+             "scuff_depth_max_stable": self.scuff_depth_max_stable}
         e = self.edge or Edge("scan_limit", math.nan)
         d.update(e.to_dict() if self.edge else {k: (math.nan if "omega" in k or "value" in k
                                                      or "precision" in k else "")
@@ -263,6 +276,15 @@ class MinFrequencyResult:
                 f"upper_edge={self.upper_edge:.3f}, bands={self.n_bands})")
 
 
+def _scuff_max(b, stable) -> float:
+    """The deepest scuff (m) in a branch table's ``scuff_depth`` column (stable rows only
+    if ``stable``); nan when there is none."""
+    if b is None or "scuff_depth" not in b:
+        return math.nan
+    v = b.scuff_depth[b.stable.astype(bool)] if stable else b.scuff_depth
+    return float(v.max()) if v.notna().any() else math.nan
+
+
 def _dominant(r: OrbitResult):
     mu = r.multipliers
     if mu is None or len(mu) == 0:
@@ -278,6 +300,7 @@ def _row(r: OrbitResult, route: str, accepted: bool) -> dict:
          "near_event": st.SHORT.get(r.near_event, "") if r.near_event else ""}
     if r.exists and r.margins:
         d.update(r.margins.flat())
+        d["scuff_depth"] = r.scuff_depth
     return d
 
 
