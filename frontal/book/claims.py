@@ -14,7 +14,12 @@ Nothing in the ledger is typed by hand.
 For every "not" and "partly" verdict, the chapter "Why the paper and this
 reproduction disagree" writes one generated sentence with :func:`record_why`
 (``data/claims_why.csv``); :func:`ledger` shows it as the ``why`` column, with
-``why_link`` pointing at the section that shows its numbers.
+``why_link`` pointing at the section that shows its numbers. The same chapter
+records with :func:`record_robust` (``data/claims_robust.csv``) whether each verdict
+stays the same under a tighter and a looser integrator tolerance and under each
+single-convention change (:mod:`frontal.book.studies_robust`); :func:`ledger` shows
+it as the ``robust`` column ("holds in 7 of 9 variants", with the variants that change
+it in ``robust_changed_by``).
 
 Verdicts: ``reproduced`` (our number meets the paper's statement),
 ``partly`` (same direction or order of magnitude, but outside the stated
@@ -256,7 +261,7 @@ def ledger(quick: bool = False, directory=None) -> pd.DataFrame:
             rows.append({"id": cid, "section": section, "claim": text, "paper": paper,
                          "ours": "—", "difference": "—", "verdict": "not yet computed",
                          "criterion": "", "chapter": ""})
-    return _join_why(pd.DataFrame(rows), quick, directory)
+    return _join_robust(_join_why(pd.DataFrame(rows), quick, directory), quick, directory)
 
 
 # ---------------------------------------------------------------------------
@@ -353,6 +358,111 @@ def why_linked(df: pd.DataFrame) -> pd.DataFrame:
     return df
 
 
+# ---------------------------------------------------------------------------
+# the "robust" column: does the verdict survive the tolerance and each convention?
+# ---------------------------------------------------------------------------
+ROBUST_COLUMNS = ["id", "verdict", "holds", "variants", "changed_by", "robust", "section",
+                  "chapter"]
+ROBUST_SECTION = "why-robust"
+"""The label of the section of :data:`WHY_CHAPTER` that shows the variants' verdicts."""
+
+
+def _robust_name(quick=False) -> str:
+    return "claims_robust.quick.csv" if quick else "claims_robust.csv"
+
+
+def robust_rows(table: pd.DataFrame) -> list:
+    """One row per claim C1–C19 from a table of verdicts under variants (columns ``claim``,
+    ``variant``, ``verdict``, ``baseline``, ``holds``; see
+    :func:`frontal.book.studies_robust.verdict_table`).
+
+    ``holds`` counts the variants whose verdict equals the baseline's, ``variants`` the
+    variants computed for the claim, ``changed_by`` lists the others with their verdicts
+    (``"rtol 1e-11: not → partly"``), and ``robust`` reads ``"holds in 7 of 9 variants"``
+    (``"not tested"`` for a claim without rows).
+    """
+    rows = []
+    for cid in CLAIM_IDS:
+        g = table[table.claim == cid] if len(table) else table
+        if not len(g):
+            rows.append({"id": cid, "verdict": "", "holds": 0, "variants": 0, "changed_by": "",
+                         "robust": "not tested", "section": ROBUST_SECTION})
+            continue
+        held = g["holds"].astype(bool)
+        changed = "; ".join(f"{r.variant}: {r.baseline} → {r.verdict}"
+                            for r in g[~held].itertuples())
+        rows.append({"id": cid, "verdict": str(g.baseline.iloc[0]), "holds": int(held.sum()),
+                     "variants": int(len(g)), "changed_by": changed,
+                     "robust": f"holds in {int(held.sum())} of {len(g)} variants",
+                     "section": ROBUST_SECTION})
+    return rows
+
+
+def load_robust(quick=False, directory=None) -> pd.DataFrame:
+    """The recorded robustness rows (possibly empty)."""
+    try:
+        return pd.read_csv(_path(quick, directory).with_name(_robust_name(quick)), dtype=str,
+                           keep_default_na=False)
+    except FileNotFoundError:
+        return pd.DataFrame(columns=ROBUST_COLUMNS)
+
+
+def record_robust(rows, quick: bool = False, directory=None,
+                  chapter: str = WHY_CHAPTER) -> pd.DataFrame:
+    """Write the robustness table (:func:`robust_rows`; it replaces the previous one), with
+    the ledger's write policy (``data/`` only during a full recompute)."""
+    new = pd.DataFrame(list(rows), columns=[c for c in ROBUST_COLUMNS if c != "chapter"])
+    bad = set(new["id"]) - set(CLAIM_IDS)
+    if bad:
+        raise ValueError(f"unknown claim id(s) {sorted(bad)}")
+    new["chapter"] = chapter
+    buf = io.StringIO()
+    new[ROBUST_COLUMNS].astype(str).to_csv(buf, index=False)
+    payload = buf.getvalue().encode()
+    path = _write_path(quick, directory).with_name(_robust_name(quick))
+    if path.parent == SCRATCH_DIR:
+        if _bytes_of(_path(False, directory).with_name(_robust_name(False))) == payload:
+            return new[ROBUST_COLUMNS]
+        note(f"robustness rows differ from data/claims_robust.csv; recorded into {SCRATCH_DIR} "
+             "(data/ is rewritten only by 'python -m frontal reproduce --recompute')")
+    with file_lock(path.parent, path.name):
+        if _bytes_of(path) != payload:
+            _atomic_write_bytes(path, payload)
+    return new[ROBUST_COLUMNS]
+
+
+def _join_robust(df: pd.DataFrame, quick, directory) -> pd.DataFrame:
+    """Add ``robust``, ``robust_changed_by`` and ``robust_link`` to the ledger. A row whose
+    verdict differs from the ledger's (the ledger changed since) reads "not tested"."""
+    r = load_robust(quick, directory)
+    r = r.set_index("id") if len(r) else r
+    verdict = dict(zip(df["id"], df["verdict"]))
+    cur = {i: row for i, row in r.iterrows()
+           if row["verdict"] == verdict.get(i) and row["robust"] != "not tested"} if len(r) else {}
+    df["robust"] = [cur[i]["robust"] if i in cur else "not tested" for i in df["id"]]
+    df["robust_changed_by"] = [cur[i]["changed_by"] if i in cur else "" for i in df["id"]]
+    df["robust_link"] = [f"{cur[i]['chapter']}.html#{cur[i]['section']}" if i in cur else ""
+                         for i in df["id"]]
+    return df
+
+
+def robust_cell(r) -> str:
+    """The ledger's robustness cell (HTML): the count, linked to its section, and a dropdown
+    with the variants that change the verdict."""
+    import html
+
+    e = html.escape
+    text, link = getattr(r, "robust", ""), getattr(r, "robust_link", "")
+    changed = getattr(r, "robust_changed_by", "")
+    if not text:
+        return ""
+    cell = f'<a href="{e(link)}">{e(text)}</a>' if link else e(text)
+    if changed:
+        items = "".join(f"<li>{e(c)}</li>" for c in changed.split("; "))
+        cell += f"<details><summary>changed by</summary><ul>{items}</ul></details>"
+    return cell
+
+
 BADGE_COLORS = {"reproduced": ("#1e7b34", "#ffffff"), "partly": ("#f3c623", "#1a1a1a"),
                 "not": ("#b3261e", "#ffffff"), "not yet computed": ("#9e9e9e", "#ffffff")}
 """(background, text) colour of each verdict badge."""
@@ -383,8 +493,10 @@ def compact(df: pd.DataFrame | None = None, quick: bool = False, directory=None)
     One row per claim: id (linked to the claims list), a short claim, the paper's
     figure, ours (first clause), a verdict badge and a link to the section that
     tests it, and the "why" sentence (for "not" and "partly" verdicts) linked to
-    the section that shows its numbers. The full claim, our full result, the
-    difference, the criterion and the why are in a dropdown under the short claim.
+    the section that shows its numbers, and the robustness count linked to the
+    section that shows the variants (those that change the verdict in a dropdown).
+    The full claim, our full result, the difference, the criterion and the why are
+    in a dropdown under the short claim.
     """
     import html
 
@@ -411,10 +523,13 @@ def compact(df: pd.DataFrame | None = None, quick: bool = False, directory=None)
                    + (f"<p><b>Why.</b> {why}</p>" if why else "") + "</details>")
         rows.append(f'<tr><td><a href="claims_list.html#{r.id.lower()}">{r.id}</a></td>'
                     f"<td>{badge(r.verdict)}</td><td>{details}</td><td>{e(r.paper)}</td>"
-                    f"<td>{e(short_text(r.ours))}</td><td>{link}</td><td>{why_cell}</td></tr>")
+                    f"<td>{e(short_text(r.ours))}</td><td>{link}</td><td>{why_cell}</td>"
+                    f"<td>{robust_cell(r)}</td></tr>")
     head = ("<thead><tr><th>id</th><th>verdict</th><th>claim (click for the full text and "
             "the criterion)</th><th>paper</th><th>ours</th><th>tested in</th>"
-            "<th>why (the mechanism; the full sentence in the dropdown)</th></tr></thead>")
+            "<th>why (the mechanism; the full sentence in the dropdown)</th>"
+            "<th>robust (same verdict under the tolerance and convention variants; those "
+            "that change it in the dropdown)</th></tr></thead>")
     return ('<table class="ledger table" style="font-size:0.85em">' + head + "<tbody>"
             + "".join(rows) + "</tbody></table>")
 
