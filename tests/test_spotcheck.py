@@ -311,6 +311,25 @@ def _c18_tolerance(key):
     return len(rows)
 
 
+def _robustness(key):
+    """The first and the middle solve of the robustness study searched again (chapter 15)."""
+    from frontal.book.studies_robust import _point, items
+
+    df, _ = _table(key)
+    by_row = {(it[0], it[1], it[2] if it[0] != "fresh" else f"fresh_{it[2]}"): it
+              for it in items() if it[0] != "compare"}
+    by_row.update({(it[0], it[1], it[2], it[3], it[4]): it for it in items()
+                   if it[0] == "compare"})
+    rows = _picks(df)
+    for _, row in rows.iterrows():
+        k = ((row.group, row.variant, row["name"], row.model, bool(row.active))
+             if row.group == "compare" else (row.group, row.variant, row["name"]))
+        ours = _point(by_row[k])
+        _same_edge(ours["omega_min"], float(row.omega_min), 0.01)
+        _same_edge(ours["omega_min_first"], float(row.omega_min_first), 0.01)
+    return len(rows)
+
+
 CHECKS = {
     **{k: _sweep_rows for k in ("mass_sweep", "inertia_sweep", "stiffness_sweep",
                                 "leg_length_sweep", "hip_width_sweep", "random_models_seed1",
@@ -326,7 +345,7 @@ CHECKS = {
     "linear_cohort_seed1": _linear_edges, "linear_scaling": _linear_edges,
     "why_gains": _why_gains, "edge_margins": _edge_margins, "why_inverse": _why_inverse,
     "liftoff_tangency": _liftoff_tangency, "edge_tolerance": _edge_tolerance,
-    "sampling": _sampling, "c18_tolerance": _c18_tolerance,
+    "sampling": _sampling, "c18_tolerance": _c18_tolerance, "robustness": _robustness,
 }
 
 COMMITTED = sorted(p.stem for p in Path(DATA_DIR).glob("*.json") if not p.stem.endswith(".quick"))

@@ -301,6 +301,7 @@ STUDIES = [
     ("frontal.book.studies_edges", "sampling_study", {}),
     ("frontal.book.studies_why", "far_gain_study", {}),
     ("frontal.book.studies_why", "inverse_study", {}),
+    ("frontal.book.studies_robust", "robustness_study", {}),
     ("frontal.book.studies_linear", "branch_study", {}),
     ("frontal.book.studies_linear", "convergence_study", {}),
     ("frontal.book.studies_linear", "cohort_study", {"n_models": 50, "seed": 1}),
