@@ -432,8 +432,9 @@ def record_robust(rows, quick: bool = False, directory=None,
 
 
 def _join_robust(df: pd.DataFrame, quick, directory) -> pd.DataFrame:
-    """Add ``robust``, ``robust_changed_by`` and ``robust_link`` to the ledger. A row whose
-    verdict differs from the ledger's (the ledger changed since) reads "not tested"."""
+    """Add ``robust``, ``robust_changed_by`` and ``robust_link`` to the ledger. A claim
+    without a row, or whose recorded verdict differs from the ledger's (the ledger changed
+    since), reads "not tested"."""
     r = load_robust(quick, directory)
     r = r.set_index("id") if len(r) else r
     verdict = dict(zip(df["id"], df["verdict"]))
@@ -441,8 +442,9 @@ def _join_robust(df: pd.DataFrame, quick, directory) -> pd.DataFrame:
            if row["verdict"] == verdict.get(i) and row["robust"] != "not tested"} if len(r) else {}
     df["robust"] = [cur[i]["robust"] if i in cur else "not tested" for i in df["id"]]
     df["robust_changed_by"] = [cur[i]["changed_by"] if i in cur else "" for i in df["id"]]
-    df["robust_link"] = [f"{cur[i]['chapter']}.html#{cur[i]['section']}" if i in cur else ""
-                         for i in df["id"]]
+    # every recorded row links to the section, which also says why a claim is not tested
+    df["robust_link"] = [f"{r.loc[i, 'chapter']}.html#{r.loc[i, 'section']}"
+                         if len(r) and i in r.index else "" for i in df["id"]]
     return df
 
 
