@@ -15,13 +15,7 @@ from frontal.book import studies_robust as R
 
 @pytest.fixture(scope="module")
 def inputs():
-    from frontal.book.studies_compare import c18_tolerance_study, comparison_study
-    from frontal.book.studies_why import inverse_study
-
-    return {"solves": R.robustness_study().frame, "inverse": inverse_study().frame,
-            "passive": comparison_study(active=False).frame,
-            "active": comparison_study(active=True).frame,
-            "c18": c18_tolerance_study().frame, "fresh": R.fresh_frame()}
+    return {"solves": R.robustness_study().frame, "base": R.baseline_tables()}
 
 
 @pytest.fixture(scope="module")
@@ -45,9 +39,9 @@ def test_count_is_the_number_of_variants_with_the_baseline_verdict(table):
 
 def test_baseline_is_the_ledgers_verdict(table):
     """Where the column redoes the ledger's own computation, its baseline verdict is the
-    ledger's (C3 uses one doubling per model and is checked for agreement of kind only)."""
+    ledger's; C3, from one doubling per model, happens to agree too."""
     led = C.load().set_index("id").verdict
-    for cid in R.FRESH_CLAIMS + R.COMPARE_CLAIMS + ("C4", "C5"):
+    for cid in R.INVERSE_CLAIMS + R.ROBOT_CLAIMS + R.COMPARE_CLAIMS:
         base = set(table[table.claim == cid].baseline)
         assert base == {led[cid]}, (cid, base, led[cid])
 
@@ -59,7 +53,8 @@ def test_every_variant_is_computed_and_only_where_it_can_matter(table):
     for cid, g in table.groupby("claim"):
         want = [n for n in names if n not in flag or cid in R.EXTENDED_CLAIMS]
         assert sorted(g.variant) == sorted(want), cid
-    assert set(table.claim) == set(R.INVERSE_CLAIMS + R.FRESH_CLAIMS + R.COMPARE_CLAIMS)
+    assert set(table.claim) == set(R.INVERSE_CLAIMS + R.ROBOT_CLAIMS + R.COMPARE_CLAIMS)
+    assert not set(table.claim) & set(R.NOT_TESTED)
 
 
 def test_a_variant_that_flips_a_verdict_is_counted_as_changed(inputs, table):

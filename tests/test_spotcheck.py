@@ -313,18 +313,13 @@ def _c18_tolerance(key):
 
 def _robustness(key):
     """The first and the middle solve of the robustness study searched again (chapter 15)."""
-    from frontal.book.studies_robust import _point, items
+    from frontal.book.studies_robust import _point, item_key, items
 
     df, _ = _table(key)
-    by_row = {(it[0], it[1], it[2] if it[0] != "fresh" else f"fresh_{it[2]}"): it
-              for it in items() if it[0] != "compare"}
-    by_row.update({(it[0], it[1], it[2], it[3], it[4]): it for it in items()
-                   if it[0] == "compare"})
+    by_key = {item_key(it): it for it in items()}
     rows = _picks(df)
     for _, row in rows.iterrows():
-        k = ((row.group, row.variant, row["name"], row.model, bool(row.active))
-             if row.group == "compare" else (row.group, row.variant, row["name"]))
-        ours = _point(by_row[k])
+        ours = _point(by_key[(row.group, row.variant, row["name"], row.model, bool(row.active))])
         _same_edge(ours["omega_min"], float(row.omega_min), 0.01)
         _same_edge(ours["omega_min_first"], float(row.omega_min_first), 0.01)
     return len(rows)

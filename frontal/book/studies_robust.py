@@ -17,16 +17,17 @@ Where the numbers come from:
   with the inverse reproduction's own solves. C4 and C5 are the ledger's numbers;
   C3 uses one stiffness doubling per simple model (7 → 14 kN/m) instead of the whole
   stiffness sweep.
-* **C13**: the ledger's ten fresh models (seed 2, fixed hip), solved here under each
-  variant; the committed cohort gives the baseline and the first-band rule.
-* **C14–C18** (:data:`COMPARE_CLAIMS`): the ledger's own comparison (five parameter
-  sets, three models, passive and with the paper's stance PDs), solved here under each
-  variant. The committed comparison gives the baseline and (from the same searches) the
-  first-band rule; the C18 tolerance study gives the controlled models at both
-  tolerances.
-* The other claims rest on whole sweeps (mass, inertia, widths, thresholds, leg length,
-  cohorts, gains); redoing them under nine variants would cost about as much as the whole
-  book, so they are not tested here (:data:`NOT_TESTED`).
+* **C10, C11, C12, C13** (:data:`ROBOT_CLAIMS`): the ledger's robots (the 50-model
+  cohort of seed 1, the equal-ω_n robots, the ten fresh models of seed 2), solved here
+  under each variant; the committed tables give the baseline and the first-band rule.
+* **C14–C19** (:data:`COMPARE_CLAIMS`): the ledger's own comparison (five parameter
+  sets, three models, passive and with the paper's stance PDs) and gain sweep, solved here
+  under each variant. The committed tables give the baseline and (from the same searches)
+  the first-band rule; the C18 tolerance study gives the controlled models of the
+  comparison at both tolerances.
+* The other claims rest on whole sweeps (mass, inertia, hip widths, thresholds, leg
+  length); redoing them under nine variants would cost about as much as the whole book,
+  so they are not tested here (:data:`NOT_TESTED`).
 
 A variant that cannot change a claim's computation (the extended model's swing-hip PD
 for a claim about the simple models) is not counted for that claim.
@@ -39,7 +40,7 @@ import numpy as np
 import pandas as pd
 
 from . import claims as C
-from ..dynamics.params import ModelParams
+from ..dynamics.params import BENCHMARK, ModelParams
 
 VARIANTS = (
     ("rtol 1e-9", "tolerance", {"rtol": 1e-9}),
@@ -61,23 +62,27 @@ QUICK_VARIANTS = ("rtol 1e-9", "sinusoid profile", "first-band rule")
 """The variants of a quick run (the quick inverse reproduction has only the sinusoid)."""
 
 INVERSE_CLAIMS = ("C3", "C4", "C5")
-FRESH_CLAIMS = ("C13",)
-COMPARE_CLAIMS = ("C14", "C15", "C16", "C17", "C18")
-EXTENDED_CLAIMS = ("C15", "C18")
+ROBOT_CLAIMS = ("C10", "C11", "C12", "C13")
+COMPARE_CLAIMS = ("C14", "C15", "C16", "C17", "C18", "C19")
+EXTENDED_CLAIMS = ("C15", "C18", "C19")
 """Claims whose numbers involve the extended model (the only ones an extended-model
 control flag can change)."""
 
 NOT_TESTED = tuple(c for c in C.CLAIM_IDS
-                   if c not in INVERSE_CLAIMS + FRESH_CLAIMS + COMPARE_CLAIMS)
+                   if c not in INVERSE_CLAIMS + ROBOT_CLAIMS + COMPARE_CLAIMS)
 
 BASIS = {
     "C3": "one doubling 7 → 14 kN/m per simple model (fixed hip w = 0.54 m, fixed ankle "
           "w = 0.36 m), not the whole stiffness sweep",
     "C4": "the ledger's computation (the four widths at ω_n = 11 rad/s)",
     "C5": "the ledger's computation (the four widths at ω_n = 14 rad/s)",
-    "C13": "the ledger's computation (the fresh models of seed 2, fixed hip)",
+    "C10": "the ledger's computation (the 50-model cohort of seed 1, fixed hip)",
+    "C11": "the ledger's computation (the equal-ω_n robots, both simple models)",
+    "C12": "the ledger's computation (the 50-model cohort of seed 1, fixed hip)",
+    "C13": "the ledger's computation (the ten fresh models of seed 2, fixed hip)",
     **{c: "the ledger's computation (five sets, three models, passive and with stance PD)"
-       for c in COMPARE_CLAIMS},
+       for c in COMPARE_CLAIMS if c != "C19"},
+    "C19": "the ledger's computation (the gain sweep at the benchmark set, three models)",
 }
 """What each tested claim's verdict is computed from under the variants."""
 
@@ -104,6 +109,10 @@ def _inverse_set(spec) -> str:
 # ---------------------------------------------------------------------------
 # the solves
 # ---------------------------------------------------------------------------
+def _tol(rtol) -> dict:
+    return {"rtol": rtol, "atol": rtol * 1e-2} if rtol else {}
+
+
 def _compare_point(item) -> dict:
     """One search of the comparison under a variant (the columns of the comparison table)."""
     from ..analysis.search import min_stride_frequency
@@ -114,14 +123,30 @@ def _compare_point(item) -> dict:
     control = ACTIVE_CONTROL[model] if active else None
     if flags:  # the extended model's control flags (only the extended model takes them)
         control = {"active": bool(active), **flags}
-    kw = {"rtol": rtol, "atol": rtol * 1e-2} if rtol else {}
-    r = min_stride_frequency(params, model, control=control, **kw)
+    r = min_stride_frequency(params, model, control=control, **_tol(rtol))
     bands = r.bands
     return {"group": "compare", "variant": variant, "name": name, "model": model,
             "active": bool(active),
             "omega_min": bands[-1].omega_low if bands else math.nan,
             "omega_min_first": bands[0].omega_low if bands else math.nan,
-            "edge_kind": bands[-1].lower.kind if bands else "", "n_bands": len(bands)}
+            "edge_kind": bands[-1].lower.kind if bands else "", "n_bands": len(bands),
+            "found": bool(r.found)}
+
+
+def _gains_point(item) -> dict:
+    """One search of the gain sweep (benchmark set) under a variant."""
+    from ..analysis.search import min_stride_frequency
+    from .studies_compare import gain_control
+
+    _, variant, name, model, factor, changes, flags, rtol = item
+    control = {**gain_control(model, factor), **flags}
+    r = min_stride_frequency(BENCHMARK.replace(**changes), model, control=control, **_tol(rtol))
+    d = r.to_dict()
+    return {"group": "gains", "variant": variant, "name": name, "model": model,
+            "active": True, "factor": factor, "omega_min": r.omega,
+            "omega_min_first": d.get("omega_min_first_band", r.omega),
+            "edge_kind": d.get("edge_kind", r.crossing), "n_bands": r.n_bands,
+            "found": bool(r.found)}
 
 
 def _inverse_point(item) -> dict:
@@ -136,99 +161,154 @@ def _inverse_point(item) -> dict:
             "n_bands": math.nan}
 
 
-def _fresh_point(item) -> dict:
-    """One fresh model (fixed hip) under a variant; a band reaching the scan's end is no edge."""
+def _robot_point(item) -> dict:
+    """One robot of a committed cohort under a variant; a band reaching the scan's end is no
+    edge (as in the cohort's own table)."""
     from ..analysis.search import min_stride_frequency
 
-    _, variant, index, params, rtol = item
-    kw = {"rtol": rtol, "atol": rtol * 1e-2} if rtol else {}
-    r = min_stride_frequency(params, "fixed_hip", **kw)
+    group, variant, name, model, params, rtol, resolution = item
+    r = min_stride_frequency(params, model, resolution=resolution, **_tol(rtol))
     d = r.to_dict()
     edge = r.crossing != "none"
-    return {"group": "fresh", "variant": variant, "name": f"fresh_{index}", "model": "fixed_hip",
+    return {"group": group, "variant": variant, "name": name, "model": model,
             "active": False, "omega_min": r.omega if edge else math.nan,
             "omega_min_first": d.get("omega_min_first_band", r.omega) if edge else math.nan,
-            "edge_kind": d.get("edge_kind", r.crossing), "n_bands": r.n_bands}
+            "edge_kind": d.get("edge_kind", r.crossing), "n_bands": r.n_bands,
+            "found": bool(r.found)}
 
 
-_POINTS = {"compare": _compare_point, "inverse": _inverse_point, "fresh": _fresh_point}
+ROBOT_GROUPS = ("fresh", "cohort", "same")
+"""The committed robot tables the study searches again (:func:`robot_frame`)."""
+
+ROBOT_RESOLUTION = {"fresh": 0.01, "cohort": 0.01, "same": 1e-3}
+"""The search resolution (rad/s) each robot table was computed with."""
+
+_POINTS = {"compare": _compare_point, "gains": _gains_point, "inverse": _inverse_point,
+           **{g: _robot_point for g in ROBOT_GROUPS}}
 
 
 def _point(item) -> dict:
     return _POINTS[item[0]](item)
 
 
-def fresh_frame(quick=False) -> pd.DataFrame:
-    """The fixed-hip rows of the fresh cohort (seed 2) as chapter 8 reads them."""
-    from .studies import random_study
+def robot_frame(group: str, quick=False) -> pd.DataFrame:
+    """A committed table of robots as its chapter reads it, one row per search with a
+    ``name`` (``"<group>_<i>"``): ``fresh`` (chapter 8's fresh models, seed 2, fixed hip),
+    ``cohort`` (chapter 7's 50 random models, seed 1, fixed hip), ``same`` (chapter 7's
+    equal-ω_n robots, both simple models)."""
+    from .studies import random_study, same_omega_study
     from .studies_why import FRESH_COHORT
 
-    size = FRESH_COHORT["quick" if quick else "full"]
-    df = random_study(n_models=size, seed=2, quick=quick).frame
-    return df[df.model == "fixed_hip"].sort_values("index").reset_index(drop=True)
+    if group == "fresh":
+        size = FRESH_COHORT["quick" if quick else "full"]
+        df = random_study(n_models=size, seed=2, quick=quick).frame
+        df = df[df.model == "fixed_hip"].sort_values("index")
+        names = [f"fresh_{int(i)}" for i in df["index"]]
+    elif group == "cohort":
+        df = random_study(n_models=6 if quick else 50, seed=1, quick=quick).frame
+        df = df[df.model == "fixed_hip"].sort_values("index")
+        names = [f"cohort_{int(i)}" for i in df["index"]]
+    elif group == "same":
+        df = same_omega_study(quick=quick).frame
+        df = df.sort_values(["model", "omega_n_target", "mass"], kind="stable")
+        names = [f"same_{i}" for i in range(len(df))]
+    else:
+        raise ValueError(f"group must be one of {ROBOT_GROUPS}, got {group!r}")
+    return df.assign(name=names).reset_index(drop=True)
+
+
+def fresh_frame(quick=False) -> pd.DataFrame:
+    """:func:`robot_frame` ``("fresh")``."""
+    return robot_frame("fresh", quick)
+
+
+def _params(row) -> ModelParams:
+    return ModelParams.from_dict({k: row[k] for k in ModelParams.__dataclass_fields__})
 
 
 def items(quick=False) -> list:
     """Every solve of the study: ``("compare", variant, set, model, active, changes, flags,
-    rtol)`` or ``("inverse", variant, task, kind, model, params, extra)``."""
-    from .studies_compare import _sets
+    rtol)``, ``("gains", variant, name, model, factor, changes, flags, rtol)``,
+    ``("inverse", variant, task, kind, model, params, extra)`` or ``(group, variant, name,
+    model, params, rtol, resolution)`` for a robot group."""
+    from .studies_compare import GAIN_FACTORS, _sets
     from .studies_extended import MODELS
     from .studies_why import _tasks
 
     out = []
     sets = list(_sets(quick))
-    fresh = None
+    robots = None
+    factors = (1.0, 4.0) if quick else GAIN_FACTORS
+    gain_models = ("fixed_hip", "fixed_ankle") if quick else MODELS
     for name, kind, spec in variants(quick):
         if kind == "rule":
             continue  # every search reports both rules
         rtol = spec.get("rtol")
         flags = spec.get("control", {})
-        if flags:  # extended-model flags: the comparison's extended rows only
-            for s in sets:
-                for active in (False, True):
-                    out.append(("compare", name, s, "extended", active, {}, flags, None))
-            continue
+        ch = _changes(spec)
+        models = ("extended",) if flags else MODELS
         for s in sets:
-            for m in MODELS:
+            for m in models:
                 for active in (False, True):
                     if rtol and active:
                         continue  # the C18 tolerance study has the controlled models
-                    out.append(("compare", name, s, m, active, _changes(spec), flags, rtol))
-        if fresh is None:
-            fresh = fresh_frame(quick)
-        for r in fresh.to_dict("records"):
-            p = ModelParams.from_dict({k: r[k] for k in ModelParams.__dataclass_fields__})
-            out.append(("fresh", name, int(r["index"]), p.replace(**_changes(spec)), rtol))
+                    out.append(("compare", name, s, m, active, ch, flags, rtol))
+        for m in gain_models:
+            if flags and m != "extended":
+                continue
+            for f in factors:
+                out.append(("gains", name, f"gains_{m}_{f:g}", m, f, ch, flags, rtol))
+        if flags:
+            continue  # the rest are simple models
+        if robots is None:
+            robots = {g: robot_frame(g, quick) for g in ROBOT_GROUPS}
+        for g, df in robots.items():
+            for r in df.to_dict("records"):
+                out.append((g, name, r["name"], r["model"], _params(r).replace(**ch), rtol,
+                            ROBOT_RESOLUTION[g]))
         if rtol:  # the inverse reproduction's solves at this tolerance
             for t in _tasks({}, [], with_extended=False,
                             omega_ns=(11.0,) if quick else (11.0, 14.0)):
                 if t[0].startswith(_INVERSE_TASKS):
-                    extra = {**t[4], "rtol": rtol, "atol": rtol * 1e-2}
+                    extra = {**t[4], **_tol(rtol)}
                     out.append(("inverse", name) + t[:4] + (extra,))
     return out
 
 
+def item_key(it) -> tuple:
+    """``(group, variant, name, model, active)`` of an item, as in the study's rows."""
+    if it[0] == "compare":
+        return it[:5]
+    if it[0] == "inverse":
+        return (it[0], it[1], it[2], it[4], "control" in it[6])
+    if it[0] == "gains":
+        return (it[0], it[1], it[2], it[3], True)
+    return (it[0], it[1], it[2], it[3], False)
+
+
 def robustness_study(recompute=False, quick=False, executor=None):
     """The solves the robustness column needs beyond the committed studies (see the module
-    docstring): one row per search with ``group`` (``compare`` or ``inverse``),
-    ``variant``, ``name`` (parameter set or inverse task), ``model``, ``active``,
-    ``omega_min`` (lowest band), ``omega_min_first`` (first band from above),
-    ``edge_kind`` and ``n_bands``. :func:`verdict_table` turns it into verdicts."""
+    docstring): one row per search with ``group`` (``compare``, ``gains``, ``inverse``,
+    ``fresh``, ``cohort``, ``same``), ``variant``, ``name`` (parameter set, task or robot),
+    ``model``, ``active``, ``omega_min`` (lowest band), ``omega_min_first`` (first band
+    from above), ``edge_kind``, ``n_bands`` and (gain sweep) ``factor``, ``found``.
+    :func:`verdict_table` turns it into verdicts."""
     from .studies import _cached
-    from ..analysis.sweeps import map_points
-
-    from .studies_compare import _sets
+    from .studies_compare import GAIN_FACTORS, _sets
     from .studies_why import FRESH_COHORT
+    from ..analysis.sweeps import map_points
 
     def compute():
         its = items(quick)
-        out = map_points(_point, its, executor=executor, progress=False,
-                         key=lambda it: it[:5] if it[0] == "compare" else it[:3])
+        out = map_points(_point, its, executor=executor, progress=False, key=item_key)
         return out.drop(columns=[c for c in ("ok", "time_s", "error") if c in out])
 
     p = {"variants": [[n, k, s] for n, k, s in variants(quick)], "sets": list(_sets(quick)),
+         "gain_factors": [1.0, 4.0] if quick else list(GAIN_FACTORS),
          "inverse_tasks": list(_INVERSE_TASKS),
-         "fresh": {"seed": 2, "n": FRESH_COHORT["quick" if quick else "full"]},
+         "robots": {"fresh": {"seed": 2, "n": FRESH_COHORT["quick" if quick else "full"]},
+                    "cohort": {"seed": 1, "n": 6 if quick else 50}, "same": "chapter 7"},
+         "resolution": ROBOT_RESOLUTION,
          "omega_ns": [11.0] if quick else [11.0, 14.0], "atol": "rtol / 100"}
     return _cached("robustness", p, compute, recompute, quick)
 
@@ -250,18 +330,37 @@ def inverse_verdicts(nums: dict) -> dict:
     return {r["id"]: r for r in rows}
 
 
-def fresh_verdicts(fresh: pd.DataFrame, column="omega_min") -> dict:
-    """``{"C13": ledger row}`` from fresh models (columns ``omega_pred`` and ``column``,
-    rad/s), by the ledger's criterion on eq. 5 − computed."""
-    return {"C13": C.assess_validation(fresh.omega_pred - fresh[column])}
+def robot_verdicts(robots: dict) -> dict:
+    """``{claim: ledger row}`` of C10–C13 from the robot tables (``{"fresh": ..., "cohort":
+    ..., "same": ...}``, each with ``omega_min`` in rad/s), by the ledger's criteria and
+    fits (chapters 7 and 8); a missing table gives no rows."""
+    from .regression import fit
+    from .studies import derived_columns
+
+    out = {}
+    if robots.get("cohort") is not None:
+        g = derived_columns(robots["cohort"].drop(columns=["omega_hat"], errors="ignore"))
+        f = fit(g.omega_n, g.omega_min)
+        b = f.band()
+        hw = float(((b.pi_high - b.pi_low) / 2).mean())
+        out["C10"] = C.assess_natural_frequency(f, hw, "fixed hip")
+        out["C12"] = C.assess_dimensionless(fit(np.sqrt(g.k_hat), g.omega_hat))
+    if robots.get("same") is not None:
+        out["C11"] = C.assess_same_omega(robots["same"])
+    if robots.get("fresh") is not None:
+        fr = robots["fresh"]
+        out["C13"] = C.assess_validation(fr.omega_pred - fr.omega_min)
+    return out
 
 
-def compare_verdicts(passive: pd.DataFrame, active: pd.DataFrame) -> dict:
-    """``{claim: ledger row}`` of C14–C18 from a passive and an active comparison (columns
-    ``set``, ``model``, ``omega_min``), by the ledger's criteria."""
+def compare_verdicts(passive: pd.DataFrame, active: pd.DataFrame,
+                     gains: pd.DataFrame | None = None) -> dict:
+    """``{claim: ledger row}`` of C14–C18 (and C19 with ``gains``) from a passive and an
+    active comparison (columns ``set``, ``model``, ``omega_min``) and a gain sweep (columns
+    ``model``, ``factor``, ``omega_min``, ``found``), by the ledger's criteria."""
     from .studies_compare import assess_active, assess_passive
 
-    rows = assess_passive(passive) + assess_active(passive, active)
+    rows = assess_passive(passive) + assess_active(passive, active, gains)
     return {r["id"]: r for r in rows}
 
 
@@ -275,88 +374,120 @@ def _inverse_numbers(inverse: pd.DataFrame, set_name: str, rule: str) -> dict | 
     return dict(zip(g.feature, pd.to_numeric(g.value, errors="coerce")))
 
 
-def _solved_numbers(solves: pd.DataFrame, variant: str, quick=False) -> dict | None:
+def _solved_numbers(solves: pd.DataFrame, variant: str) -> dict | None:
     """The inverse claim numbers from this study's solves of one tolerance variant."""
     from .studies_why import claim_numbers
 
     g = solves[(solves.group == "inverse") & (solves.variant == variant)]
     if not len(g):
         return None
-    res = dict(zip(g.name, g.omega_min.astype(float)))
-    return claim_numbers(res, [], "lowest")
+    return claim_numbers(dict(zip(g.name, g.omega_min.astype(float))), [], "lowest")
 
 
 def _frame(rows: pd.DataFrame) -> pd.DataFrame:
     return rows.rename(columns={"name": "set"})[["set", "model", "omega_min"]]
 
 
-def verdict_table(solves: pd.DataFrame, inverse: pd.DataFrame, passive: pd.DataFrame,
-                  active: pd.DataFrame, c18: pd.DataFrame, fresh: pd.DataFrame,
-                  quick=False) -> pd.DataFrame:
+def _first(df: pd.DataFrame, column="omega_min_first_band") -> pd.DataFrame:
+    """A committed table under the first-band rule (no value where the lowest band has none)."""
+    return df.assign(omega_min=df[column].where(np.isfinite(df.omega_min.astype(float))))
+
+
+def _replaced(base: pd.DataFrame, solves: pd.DataFrame, group: str, variant: str):
+    """``base`` with ``omega_min`` from this study's solves of ``group`` under ``variant``
+    (matched by ``name``), or None when there are none."""
+    g = solves[(solves.group == group) & (solves.variant == variant)]
+    if not len(g):
+        return None
+    v = dict(zip(g.name, g.omega_min.astype(float)))
+    return base.assign(omega_min=base.name.map(v))
+
+
+def _gains_frame(solves, variant, base_gains, extended_only=False):
+    g = solves[(solves.group == "gains") & (solves.variant == variant)]
+    if not len(g):
+        return None
+    g = g[["model", "factor", "omega_min", "found"]]
+    if extended_only:
+        g = pd.concat([base_gains[base_gains.model != "extended"][list(g.columns)], g],
+                      ignore_index=True)
+    return g
+
+
+def baseline_tables(quick=False) -> dict:
+    """The committed tables the column compares with (computed where missing): the inverse
+    reproduction, the comparisons, the C18 tolerance study, the gain sweep and the robots."""
+    from .studies_compare import c18_tolerance_study, comparison_study, gain_study
+    from .studies_why import inverse_study
+
+    return {"inverse": inverse_study(quick=quick).frame,
+            "passive": comparison_study(active=False, quick=quick).frame,
+            "active": comparison_study(active=True, quick=quick).frame,
+            "c18": c18_tolerance_study(quick=quick).frame,
+            "gains": gain_study(quick=quick).frame,
+            **{g: robot_frame(g, quick) for g in ROBOT_GROUPS}}
+
+
+def verdict_table(solves: pd.DataFrame, base: dict, quick=False) -> pd.DataFrame:
     """One row per (tested claim, variant that can change it): ``claim``, ``variant``,
     ``kind``, ``verdict`` under the variant, ``baseline`` (the same computation under the
     baseline conventions), ``holds`` (the two equal), ``ours`` (the claim's number under
-    the variant) and ``basis``. A variant whose numbers are missing (not in the tables
-    given) has ``verdict`` "not computed" and ``holds`` False.
+    the variant), ``baseline_ours`` and ``basis``. A variant whose numbers are missing has
+    ``verdict`` "not computed" and ``holds`` False.
 
-    ``solves``: :func:`robustness_study`; ``inverse``: the inverse reproduction's table;
-    ``passive``, ``active``: the committed comparisons; ``c18``: the C18 tolerance study;
-    ``fresh``: :func:`fresh_frame`.
+    ``solves``: :func:`robustness_study`'s table; ``base``: :func:`baseline_tables`.
     """
     from .studies_compare import first_band_frame
 
+    inverse, passive, active = base["inverse"], base["passive"], base["active"]
+    gains, c18 = base["gains"], base["c18"]
+    robots = {g: base[g] for g in ROBOT_GROUPS}
     base_inv = _inverse_numbers(inverse, "baseline", "lowest")
-    base = {**(inverse_verdicts(base_inv) if base_inv is not None else {}),
-            **fresh_verdicts(fresh), **compare_verdicts(passive, active)}
-    pred = dict(zip(fresh["index"].astype(int).map(lambda i: f"fresh_{i}"), fresh.omega_pred))
+    ref = {**(inverse_verdicts(base_inv) if base_inv is not None else {}),
+           **robot_verdicts(robots), **compare_verdicts(passive, active, gains)}
     out = []
     for name, kind, spec in variants(quick):
-        # the inverse claims (simple models only)
-        if not spec.get("control"):
+        flags = spec.get("control")
+        got = {}
+        if not flags:  # the simple-model claims
             if kind == "rule":
                 nums = _inverse_numbers(inverse, "baseline", "first")
+                rb = {g: _first(df) for g, df in robots.items()}
             elif kind == "tolerance":
-                nums = _solved_numbers(solves, name, quick)
+                nums = _solved_numbers(solves, name)
+                rb = {g: _replaced(df, solves, g, name) for g, df in robots.items()}
             else:
                 nums = _inverse_numbers(inverse, _inverse_set(spec), "lowest")
-            got = inverse_verdicts(nums) if nums is not None else {}
-            for cid in INVERSE_CLAIMS:
-                out.append(_row(cid, name, kind, got.get(cid), base.get(cid)))
-            if kind == "rule":
-                got = fresh_verdicts(fresh, "omega_min_first_band")
-            else:
-                f = solves[(solves.group == "fresh") & (solves.variant == name)]
-                f = f.assign(omega_pred=f.name.map(pred))
-                got = fresh_verdicts(f) if len(f) else {}
-            for cid in FRESH_CLAIMS:
-                out.append(_row(cid, name, kind, got.get(cid), base.get(cid)))
-        # the comparison claims
+                rb = {g: _replaced(df, solves, g, name) for g, df in robots.items()}
+            got.update(inverse_verdicts(nums) if nums is not None else {})
+            got.update(robot_verdicts(rb))
         g = solves[(solves.group == "compare") & (solves.variant == name)]
         if kind == "rule":
             pv, av = first_band_frame(passive), first_band_frame(active)
+            gv = gains.assign(omega_min=gains.omega_min_first_band)
         elif kind == "tolerance":
             ct = c18[np.isclose(c18.rtol.astype(float), spec["rtol"])]
-            pv = _frame(g[~g.active.astype(bool)])
-            av = ct[["set", "model", "omega_min"]]
-            if not len(pv) or not len(av):
-                pv = av = None
-        elif spec.get("control"):  # extended rows only; the simple models as at the baseline
+            pv, av = _frame(g[~g.active.astype(bool)]), ct[["set", "model", "omega_min"]]
+            gv = _gains_frame(solves, name, gains)
+        elif flags:  # extended rows only; the simple models as at the baseline
             ext = g[g.model == "extended"]
-            pv = pd.concat([passive[passive.model != "extended"][["set", "model", "omega_min"]],
+            keep = ["set", "model", "omega_min"]
+            pv = pd.concat([passive[passive.model != "extended"][keep],
                             _frame(ext[~ext.active.astype(bool)])], ignore_index=True)
-            av = pd.concat([active[active.model != "extended"][["set", "model", "omega_min"]],
+            av = pd.concat([active[active.model != "extended"][keep],
                             _frame(ext[ext.active.astype(bool)])], ignore_index=True)
+            gv = _gains_frame(solves, name, gains, extended_only=True)
             if not len(ext):
-                pv = av = None
+                pv = None
         else:
             pv, av = _frame(g[~g.active.astype(bool)]), _frame(g[g.active.astype(bool)])
-            if not len(pv):
-                pv = av = None
-        got = compare_verdicts(pv, av) if pv is not None else {}
-        for cid in COMPARE_CLAIMS:
-            if spec.get("control") and cid not in EXTENDED_CLAIMS:
+            gv = _gains_frame(solves, name, gains)
+        if pv is not None and len(pv) and len(av):
+            got.update(compare_verdicts(pv, av, gv))
+        for cid in INVERSE_CLAIMS + ROBOT_CLAIMS + COMPARE_CLAIMS:
+            if flags and cid not in EXTENDED_CLAIMS:
                 continue  # a flag of the extended model cannot change this claim
-            out.append(_row(cid, name, kind, got.get(cid), base.get(cid)))
+            out.append(_row(cid, name, kind, got.get(cid), ref.get(cid)))
     order = {c: i for i, c in enumerate(C.CLAIM_IDS)}
     df = pd.DataFrame(out)
     return (df.assign(_o=df.claim.map(order)).sort_values("_o", kind="stable")
@@ -373,17 +504,9 @@ def _row(cid, variant, kind, got, base) -> dict:
 
 def robustness_table(quick=False) -> pd.DataFrame:
     """:func:`verdict_table` from the cached studies (computed where missing)."""
-    from .studies_compare import c18_tolerance_study, comparison_study
-    from .studies_why import inverse_study
-
-    return verdict_table(robustness_study(quick=quick).frame,
-                         inverse_study(quick=quick).frame,
-                         comparison_study(active=False, quick=quick).frame,
-                         comparison_study(active=True, quick=quick).frame,
-                         c18_tolerance_study(quick=quick).frame, fresh_frame(quick),
-                         quick=quick)
+    return verdict_table(robustness_study(quick=quick).frame, baseline_tables(quick), quick)
 
 
-__all__ = ["VARIANTS", "INVERSE_CLAIMS", "FRESH_CLAIMS", "COMPARE_CLAIMS", "NOT_TESTED", "robustness_study",
-           "verdict_table", "robustness_table", "inverse_verdicts", "fresh_verdicts",
-           "compare_verdicts", "fresh_frame"]
+__all__ = ["VARIANTS", "INVERSE_CLAIMS", "ROBOT_CLAIMS", "COMPARE_CLAIMS", "NOT_TESTED",
+           "robustness_study", "verdict_table", "robustness_table", "baseline_tables",
+           "inverse_verdicts", "robot_verdicts", "compare_verdicts", "robot_frame", "items"]
