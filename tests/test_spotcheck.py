@@ -354,6 +354,20 @@ def _stance_friction(key):
     return 1
 
 
+def _robustness(key):
+    """The first and the middle solve of the robustness study searched again (chapter 15)."""
+    from frontal.book.studies_robust import _point, item_key, items
+
+    df, _ = _table(key)
+    by_key = {item_key(it): it for it in items()}
+    rows = _picks(df)
+    for _, row in rows.iterrows():
+        ours = _point(by_key[(row.group, row.variant, row["name"], row.model, bool(row.active))])
+        _same_edge(ours["omega_min"], float(row.omega_min), 0.01)
+        _same_edge(ours["omega_min_first"], float(row.omega_min_first), 0.01)
+    return len(rows)
+
+
 CHECKS = {
     **{k: _sweep_rows for k in ("mass_sweep", "inertia_sweep", "stiffness_sweep",
                                 "leg_length_sweep", "hip_width_sweep", "random_models_seed1",
@@ -371,7 +385,7 @@ CHECKS = {
     "liftoff_tangency": _liftoff_tangency, "edge_tolerance": _edge_tolerance,
     "sampling": _sampling, "c18_tolerance": _c18_tolerance,
     "bounce_chart": _bounce_chart, "bounce_width_seed1": _bounce_width,
-    "stance_friction": _stance_friction,
+    "stance_friction": _stance_friction, "robustness": _robustness,
 }
 
 COMMITTED = sorted(p.stem for p in Path(DATA_DIR).glob("*.json") if not p.stem.endswith(".quick"))
