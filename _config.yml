@@ -21,7 +21,11 @@ sphinx:
   - sphinx.ext.autodoc
   - sphinx.ext.napoleon
   - sphinxarg.ext
+  # MathJax from the book's own files (package sphinx-mathjax-offline, requirements.txt):
+  # it copies MathJax into _build/html/_static/mathjax, so math renders offline
+  - sphinx-mathjax-offline
   config:
+    mathjax_path: mathjax/tex-chtml.js
     html_show_copyright: false
     nb_merge_streams: true
     # Markdown that cells display (rerun boxes, generated paragraphs) is MyST, so
@@ -40,5 +44,7 @@ sphinx:
     suppress_warnings: [mystnb.unknown_mime_type]
 
 html:
+  # chapter numbers run on across the numbered parts (else Sphinx restarts at 1 in each)
+  use_multitoc_numbering: true
   use_issues_button: false
   use_repository_button: false

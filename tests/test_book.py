@@ -77,8 +77,14 @@ def _page(html, nb):
 def test_figures_embedded(built_book):
     chs, html = built_book
     for nb in chs:
-        if nb.suffix == ".ipynb":
+        if nb.suffix == ".ipynb" and _has_code(nb):  # a page of prose only shows no figure
             assert re.search(r"<img[^>]+src=", _page(html, nb)), f"no figure in {nb.name}"
+
+
+def _has_code(nb):
+    import json
+
+    return any(c["cell_type"] == "code" for c in json.loads(nb.read_text())["cells"])
 
 
 def test_claims_ledger_rendered(built_book):

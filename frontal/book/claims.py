@@ -109,7 +109,7 @@ def claims_list_markdown() -> str:
     """The book's appendix page listing the claims (``book/claims_list.md``), from :data:`CLAIMS`."""
     out = ["(claims-list)=", "# The paper's claims", "",
            "Every quantitative or checkable claim of the paper, with the id the claims",
-           "ledger of the [first page](01_introduction.ipynb) uses. Per id, the ledger gives",
+           "ledger of the [first page](index.ipynb) uses. Per id, the ledger gives",
            "the paper's value, ours, the difference, a verdict (reproduced / partly / not /",
            "not yet computed), the criterion that decided it, and a link to the section that",
            "tests it. A claim is never dropped for disagreeing.", "",

@@ -7,7 +7,7 @@ without it, chapters read their caches (recomputing only what is missing or
 was made with other parameters). ``--jobs`` chapters (default 2) run at the
 same time, each in its own process and only after the chapters whose caches or
 claims it reads (:func:`dependencies`, derived from the chapters' code); the
-introduction, whose claims ledger is assembled from the other chapters'
+first page, whose claims ledger is assembled from the other chapters'
 results, runs last. Finally
 ``jupyter-book build --all`` renders the HTML book into ``_build/html``.
 
@@ -37,31 +37,49 @@ ALL_CHAPTERS = "all_chapters"
 """Key of a whole run's wall time in ``book/run_times.json``."""
 
 
-def chapters(root: Path = ROOT) -> list[Path]:
-    """Notebook chapters in ``_toc.yml`` order (root first)."""
+def _resolve(root: Path, f: str) -> Path:
+    p = root / f
+    if p.suffix == "":
+        p = p.with_suffix(".ipynb") if p.with_suffix(".ipynb").exists() else p.with_suffix(".md")
+    return p
+
+
+def parts(root: Path = ROOT) -> list[dict]:
+    """The book's parts in ``_toc.yml`` order: ``{"caption", "numbered", "pages"}`` each
+    (``pages``: paths, sections included). The root page is not in a part."""
     import yaml
 
     toc = yaml.safe_load((root / "_toc.yml").read_text())
-    files = [toc["root"]]
 
-    def walk(entries):
+    def walk(entries, out):
         for e in entries or []:
             if "file" in e:
-                files.append(e["file"])
-            walk(e.get("sections"))
-            for part in e.get("parts", []) if isinstance(e, dict) else []:
-                walk(part.get("chapters"))
+                out.append(_resolve(root, e["file"]))
+            walk(e.get("sections"), out)
+        return out
 
-    walk(toc.get("chapters"))
-    for part in toc.get("parts", []):
-        walk(part.get("chapters"))
-    out = []
-    for f in files:
-        p = root / f
-        if p.suffix == "":
-            p = p.with_suffix(".ipynb") if p.with_suffix(".ipynb").exists() else p.with_suffix(".md")
-        out.append(p)
+    groups = toc.get("parts") or [{"caption": None, "chapters": toc.get("chapters")}]
+    return [{"caption": g.get("caption"), "numbered": bool(g.get("numbered", False)),
+             "pages": walk(g.get("chapters"), [])} for g in groups]
+
+
+def chapter_numbers(root: Path = ROOT) -> dict:
+    """``{path: number}`` for the pages of numbered parts, counted across parts as the
+    book's sidebar and titles number them (the root page has none)."""
+    out, n = {}, 0
+    for part in parts(root):
+        for p in part["pages"] if part["numbered"] else []:
+            n += 1
+            out[p] = n
     return out
+
+
+def chapters(root: Path = ROOT) -> list[Path]:
+    """Every page in ``_toc.yml`` order (root first)."""
+    import yaml
+
+    toc = yaml.safe_load((root / "_toc.yml").read_text())
+    return [_resolve(root, toc["root"])] + [p for part in parts(root) for p in part["pages"]]
 
 
 def _matches(stem: str, name: str) -> bool:
@@ -155,7 +173,7 @@ def dependencies(chs: list[Path]) -> dict:
     """Chapter -> the chapters whose caches it reads (and so must run first).
 
     Derived from :func:`study_calls`. A chapter that aggregates runs after
-    every chapter that does not; the root chapter (the introduction, which
+    every chapter that does not; the root page (the first page, which
     assembles the claims ledger) after all.
     """
     nbs = [c for c in chs if c.suffix == ".ipynb"]
@@ -395,7 +413,7 @@ def main(argv=None) -> int:
     except ValueError as exc:
         ap.error(str(exc))
     chs = chapters()
-    # the introduction assembles the ledger from the others: it runs last
+    # the first page assembles the ledger from the others: it runs last
     t0 = time.perf_counter()
     try:
         times = _run_chapters(sel, dependencies(chs), Path(a.output), a.recompute, a.quick,
