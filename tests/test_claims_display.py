@@ -94,3 +94,24 @@ def test_rerun_box_lists_every_parameter_and_its_tables(tmp_path):
 
     with pytest.raises(ValueError, match="mode"):
         rerun.record_run_time("x", "fast", 1.0, path=times)
+
+
+def test_rerun_command_fits_a_phone_and_is_the_only_instruction():
+    """The command is one command split with backslashes into lines a 390 px screen shows
+    whole, runs from the repository root with the kernel in book/, and carries every
+    parameter the chapter declares; the box gives no second, different rerun recipe."""
+    from frontal.book import rerun
+
+    for chapter in ("07_natural_frequency", "08_prediction", "02_models"):
+        cmd = rerun.rerun_command(chapter)
+        lines = cmd.split(" \\\n")
+        assert len(lines) > 1 and all(len(ln) <= 60 for ln in lines), cmd
+        flat = " ".join(ln.strip() for ln in lines)
+        assert flat.startswith(f"papermill book/{chapter}.ipynb out.ipynb --cwd book "
+                               "-p recompute True -p quick False")
+        for k, v in rerun._defaults(chapter).items():
+            if v != "None":
+                assert f"-p {k} " in flat, (k, flat)
+        box = rerun.rerun_box(chapter, [])
+        assert "reproduce --chapter" not in box
+        assert "<rerun-a-chapter>" in box  # the box links the page that says more

@@ -101,6 +101,19 @@ def _csv_link(path: Path, book_dir: Path) -> str:
     return f"{{download}}`{path.name} <{rel}>`"
 
 
+def rerun_command(chapter: str, defaults: dict | None = None) -> str:
+    """The papermill command that recomputes ``chapter`` at full size with its default
+    parameters, run from the repository root (the kernel starts in ``book/``), one or two
+    options a line so that it fits a phone's width."""
+    defaults = _defaults(chapter) if defaults is None else defaults
+    opts = [f"-p {k} {v}" for k, v in defaults.items()
+            if k not in ("recompute", "quick") and v != "None"]
+    lines = [f"papermill book/{chapter}.ipynb out.ipynb",
+             "--cwd book -p recompute True -p quick False"]
+    lines += [" ".join(opts[i:i + 2]) for i in range(0, len(opts), 2)]
+    return " \\\n    ".join(lines)
+
+
 def rerun_box(chapter: str, entries, meanings: dict | None = None, quick: bool = False) -> str:
     """Markdown for the chapter's rerun box.
 
@@ -120,10 +133,7 @@ def rerun_box(chapter: str, entries, meanings: dict | None = None, quick: bool =
     entries = [e for e in entries if e is not None]
     meanings = {**PARAMETER_MEANINGS, **(meanings or {})}
     defaults = _defaults(chapter)
-    params = " ".join(f"-p {k} {v}" for k, v in defaults.items()
-                      if k not in ("recompute", "quick") and v != "None")
-    cmd = (f"papermill book/{chapter}.ipynb out.ipynb -p recompute True -p quick False"
-           + (f" {params}" if params else ""))
+    cmd = rerun_command(chapter, defaults)
     rows = "\n".join(f"| `{k}` | `{v}` | {meanings.get(k, '')} |" for k, v in defaults.items())
     computed = sum(e.runtime for e in entries if math.isfinite(e.runtime))
     dates = sorted({e.meta.get("date", "")[:10] for e in entries if e.meta.get("date")})
@@ -155,9 +165,9 @@ def rerun_box(chapter: str, entries, meanings: dict | None = None, quick: bool =
         cmd,
         "```",
         "",
-        f"`-p NAME VALUE` sets any parameter; or `python -m frontal reproduce --chapter "
-        f"{chapter.split('_', 1)[0]} --recompute`. **Time** (measured on a 2-core machine): "
-        f"{'; '.join(time_lines)}.",
+        "Run it from the repository root; `-p NAME VALUE` sets any parameter "
+        "({ref}`Getting started <rerun-a-chapter>` says more). **Time** (measured on a "
+        f"2-core machine): {'; '.join(time_lines)}.",
         "",
     ]
     if csvs:
