@@ -3,7 +3,7 @@ title: "frontal: minimum stride frequency for frontal-plane stability"
 author: the frontal team
 copyright: "2026"
 only_build_toc_files: true
-exclude_patterns: [_build, .venv, data, .pytest_cache, "**/.ipynb_checkpoints", README.md, benchmarks, tests, "book/_static"]
+exclude_patterns: [_build, .venv, data, .pytest_cache, "**/.ipynb_checkpoints", README.md, benchmarks, tests, "book/_static", "book/_ext"]
 
 execute:
   # jupyter-cache cannot see changes to frontal/ or data/, so always execute;
@@ -21,10 +21,15 @@ sphinx:
   - sphinx.ext.autodoc
   - sphinx.ext.napoleon
   - sphinxarg.ext
+  - sphinx.ext.autosummary
   # MathJax from the book's own files (package sphinx-mathjax-offline, requirements.txt):
   # it copies MathJax into _build/html/_static/mathjax, so math renders offline
   - sphinx-mathjax-offline
+  # the API page's signatures as a caller writes them (book/_ext/frontal_api.py)
+  local_extensions:
+    frontal_api: book/_ext
   config:
+    autosummary_generate: false
     mathjax_path: mathjax/tex-chtml.js
     html_show_copyright: false
     nb_merge_streams: true

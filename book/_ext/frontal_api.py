@@ -1,0 +1,39 @@
+"""Sphinx hook for the book's API page: signatures as a caller writes them.
+
+Arguments whose name starts with an underscore are the package's internal channels
+and are left out; a dataclass field with a default factory shows the value the
+factory makes (``[]``, ``{}``) instead of ``<factory>``.
+"""
+from __future__ import annotations
+
+import dataclasses
+import re
+
+_PRIVATE = re.compile(r",?\s*\b_\w+\s*(?::[^,=)]*)?(?:=[^,)]*)?")
+
+
+def _factory_defaults(obj) -> dict:
+    if not (isinstance(obj, type) and dataclasses.is_dataclass(obj)):
+        return {}
+    return {f.name: repr(f.default_factory()) for f in dataclasses.fields(obj)
+            if f.default_factory is not dataclasses.MISSING}
+
+
+def clean_signature(signature: str, obj=None) -> str:
+    """``signature`` without private arguments and with default factories' values."""
+    inner = signature[1:-1] if signature.startswith("(") and signature.endswith(")") else signature
+    inner = _PRIVATE.sub("", inner).lstrip(", ")
+    for name, value in _factory_defaults(obj).items():
+        inner = re.sub(rf"\b({name}\s*(?::[^=,]*)?=\s*)<factory>", rf"\g<1>{value}", inner)
+    return f"({inner})"
+
+
+def _process(app, what, name, obj, options, signature, return_annotation):
+    if signature:
+        return clean_signature(signature, obj), return_annotation
+    return None
+
+
+def setup(app):
+    app.connect("autodoc-process-signature", _process)
+    return {"parallel_read_safe": True, "parallel_write_safe": True}

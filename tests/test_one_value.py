@@ -1,0 +1,72 @@
+"""One fact, one value: the README's results and the book's names agree with the caches
+and with each other."""
+from __future__ import annotations
+
+import json
+import math
+import re
+from pathlib import Path
+
+import pandas as pd
+
+ROOT = Path(__file__).resolve().parent.parent
+MODEL_ROWS = {"fixed hip": "fixed_hip", "fixed ankle": "fixed_ankle", "extended": "extended"}
+NUMBER = re.compile(r"(?<![\w.])\d+(?:\.\d+)?")
+
+
+def _section(text: str, title: str) -> str:
+    start = text.index(title)
+    nxt = text.find("\n## ", start + 1)
+    return text[start: nxt if nxt > 0 else None]
+
+
+def _matches(shown: str, values) -> bool:
+    d = len(shown.split(".")[1]) if "." in shown else 0
+    x = float(shown)
+    return any(math.isfinite(v) and (round(v, d) == x or (d == 0 and math.floor(v) == x))
+               for v in values)
+
+
+def test_readme_results_table_is_the_cached_comparison():
+    """Every number of the README's "What it finds" table (and the extended model's band
+    list under it) is the benchmark row of the cached comparison, at the digits shown."""
+    sec = _section((ROOT / "README.md").read_text(), "## What it finds")
+    cmp = pd.read_csv(ROOT / "data" / "compare_passive.csv")
+    bench = cmp[cmp["set"] == "benchmark"].set_index("model")
+    b = bench.iloc[0]
+    head = sec.splitlines()[0]
+    for shown, v in (("80", b.mass), ("10", b.stiffness / 1000), ("0.9", b.leg_length),
+                     ("0.45", b.hip_width)):
+        assert shown in NUMBER.findall(head) and _matches(shown, [v]), head
+    rows = [ln for ln in sec.splitlines() if ln.startswith("| ") and ln.split("|")[1].strip() in MODEL_ROWS]
+    assert len(rows) == 3, rows
+    for ln in rows:
+        m = MODEL_ROWS[ln.split("|")[1].strip()]
+        r = bench.loc[m]
+        edges = [float(x) for x in re.findall(r"\d+\.\d+", str(r.band_edges))]
+        values = [r.omega_min, r.omega_min / (2 * math.pi), r.omega_pred, r.upper_edge,
+                  r.omega_min_first, r.upper_edge_first, *edges]
+        cells = "|".join(ln.split("|")[2:])
+        nums = [n for n in NUMBER.findall(cells) if n not in ("1",)]  # "multiplier through −1"
+        assert nums, ln
+        for n in nums:
+            assert _matches(n, values), f"README {m}: {n} is not in the cache ({values})"
+        assert _matches(NUMBER.findall(cells)[0], [r.omega_min])  # the first number is omega_s,min
+    ext = bench.loc["extended"]
+    listed = re.findall(r"\[(\d+\.\d+), (\d+\.\d+)\]", sec)
+    cached = re.findall(r"\[(\d+\.\d+), (\d+\.\d+)\]", str(ext.bands))
+    assert listed and listed == cached, (listed, cached)
+
+
+def test_the_integrator_is_named_one_way():
+    """Wherever the book or the README names the integrator, it is Dormand–Prince 8(5,3)."""
+    texts = {p.name: p.read_text() for p in [ROOT / "README.md", *(ROOT / "book").glob("*.md")]}
+    for nb in (ROOT / "book").glob("*.ipynb"):
+        texts[nb.name] = "\n".join("".join(c["source"]) for c in json.loads(nb.read_text())["cells"]
+                                   if c["cell_type"] == "markdown")
+    seen = 0
+    for name, text in texts.items():
+        for m in re.finditer(r"Dormand[-–]Prince[^\n]{0,12}", text):
+            seen += 1
+            assert "8(5,3)" in m.group(0), f"{name}: {m.group(0)!r}"
+    assert seen >= 2
