@@ -23,7 +23,10 @@ from __future__ import annotations
 
 import functools
 import http.server
+import json
+import math
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -256,3 +259,97 @@ def test_the_check_fails_on_what_it_looks_for():
     clean = {"text": ["finance, Infinite, nano: 3.5 rad/s", "inflow"], "math": [], "overflow": [],
              "pageWidth": [390, 390]}
     assert _problems(clean, "p.html", "phone") == []
+
+
+# --- one fact, one value ------------------------------------------------------
+FACTS = {
+    "fixed-hip ω_s,min at the benchmark robot": [
+        ("index", "glance_fixed_hip"), ("02_models", "bench_fixed_hip"),
+        ("13_design", "design_fixed_hip_omega_min"), ("16_linear_theory", "lt_bench_nl_fixed_hip")],
+    "fixed-ankle ω_s,min at the benchmark robot": [
+        ("index", "glance_fixed_ankle"), ("02_models", "bench_fixed_ankle"),
+        ("16_linear_theory", "lt_bench_nl_fixed_ankle")],
+    "eq. 5 at the benchmark robot": [("index", "glance_pred"), ("02_models", "bench_pred")],
+    "eq. 5's largest miss on the fresh fixed-hip models": [
+        ("index", "ans_maxdev_fixed_hip"), ("08_prediction", "c8_fixed_hip_maxdev")],
+    "eq. 5's largest miss on the fresh fixed-ankle models": [
+        ("index", "ans_maxdev_fixed_ankle"), ("08_prediction", "c8_fixed_ankle_maxdev")],
+    "refitted coefficient of ω_n (fixed hip)": [("index", "ans_a_fixed_hip"), ("08_prediction", "c8_own_a")],
+    "refitted coefficient of ω_p (fixed hip)": [("index", "ans_c_fixed_hip"), ("08_prediction", "c8_own_c")],
+    "smallest ω_b/ω_n over the cohort": [("index", "ans_bounce_ratio_lo"), ("16_linear_theory", "lt_ratio_lo")],
+    "largest ω_b/ω_n over the cohort": [("index", "ans_bounce_ratio_hi"), ("16_linear_theory", "lt_ratio_hi")],
+}
+"""Named facts that more than one page shows: ``{fact: [(page, glue key), ...]}``."""
+
+_ROLE = re.compile(r"\{glue(?::text)?\}`([A-Za-z0-9_]+)(?::([^`]*))?`")
+
+
+def _glued(html: Path) -> dict:
+    """``{page: {key: value}}`` from the build's executed notebooks (numbers as floats)."""
+    out = {}
+    for f in (html.parent / "jupyter_execute" / "book").glob("*.glue.json"):
+        page = f.name[: -len(".glue.json")]
+        vals = {}
+        for k, o in json.loads(f.read_text()).items():
+            try:
+                vals[k] = float(o.get("data", {}).get("text/plain", ""))
+            except ValueError:
+                pass
+        out[page] = vals
+    return out
+
+
+def _shown(page: str) -> dict:
+    """``{key: [format spec, ...]}``: how the page's prose shows each glued number."""
+    nb = ROOT / "book" / f"{page}.ipynb"
+    text = "\n".join("".join(c["source"]) for c in json.loads(nb.read_text())["cells"]
+                     if c["cell_type"] == "markdown")
+    shown = {}
+    for key, spec in _ROLE.findall(text):
+        shown.setdefault(key, []).append(spec or "")
+    return shown
+
+
+def _step(spec: str, value: float) -> float:
+    """Half the last shown digit's unit for a format spec (".2f" -> 0.005)."""
+    m = re.search(r"\.(\d+)([fe%])", spec)
+    if not m:
+        return 0.0
+    d, kind = int(m.group(1)), m.group(2)
+    if kind == "e":
+        return 0.5 * 10 ** (math.floor(math.log10(abs(value))) - d) if value else 0.0
+    return 0.5 * 10 ** -d / (100 if kind == "%" else 1)  # "%" shows 100 x the value
+
+
+def test_one_fact_one_value(book_html):
+    """A fact that several pages show is glued from one source: the pages' values agree
+    to within the digits each shows (15.456 and 15.46 agree; 15.449 and 15.46 do not), and
+    a glue key shown in two pages has one value."""
+    glued = _glued(book_html)
+    assert glued, f"no glued values under {book_html.parent / 'jupyter_execute'}"
+    bad = []
+    for fact, where in FACTS.items():
+        shown = []
+        for page, key in where:
+            assert key in glued.get(page, {}), f"{fact}: {page} glues no {key}"
+            v = glued[page][key]
+            for spec in _shown(page).get(key, ["full"]):
+                shown.append((page, key, v, _step(spec, v) if spec != "full" else 0.0))
+        for i, (p1, k1, v1, s1) in enumerate(shown):
+            for p2, k2, v2, s2 in shown[i + 1:]:
+                if abs(v1 - v2) > max(s1, s2) + 1e-9 * max(1.0, abs(v1)):
+                    bad.append(f"{fact}: {p1} {k1} = {v1} but {p2} {k2} = {v2}")
+    by_key = {}
+    for page, vals in glued.items():
+        for k, v in vals.items():
+            by_key.setdefault(k, {})[page] = v
+    for k, pages in by_key.items():
+        if len(set(pages.values())) > 1:
+            bad.append(f"glue key {k} has different values in {pages}")
+    assert not bad, "\n".join(bad)
+
+
+def test_two_displays_of_one_value_agree_only_within_their_digits():
+    assert _step(".2f", 15.456) == 0.005 and _step("", 1.0) == 0.0
+    assert abs(15.456 - 15.46) <= _step(".2f", 15.46)       # one value, two precisions
+    assert abs(15.449 - 15.46) > _step(".2f", 15.46)         # two values
