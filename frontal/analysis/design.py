@@ -21,34 +21,7 @@ MODEL_GAINS = {"fixed_hip": 150.0, "fixed_ankle": 300.0, "extended": None}
 
 
 def band_summary(params: ModelParams, model: str, control=None, fraction=0.5, **kw) -> dict:
-    """omega_s,min, the paper's prediction, the band's upper edge, its margins and a
-    recommended operating band for one model.
-
-    Parameters
-    ----------
-    params : ModelParams
-    model : str
-        ``"fixed_hip"``, ``"fixed_ankle"`` or ``"extended"``.
-    control : dict, optional
-        Active stance control gains (see :func:`frontal.periodic_orbit`).
-    fraction : float
-        The recommended band is where the stability margin is at least this
-        fraction of its largest value in the band.
-    **kw
-        Passed to :func:`frontal.min_stride_frequency`.
-
-    Returns
-    -------
-    dict
-        ``model``; ``omega_min`` (rad/s, ``nan`` when no stable cycle was found);
-        ``prediction`` (the paper's eq. 5, rad/s); ``difference_pct``
-        (100 (omega_min - prediction) / prediction); ``upper_edge`` (rad/s);
-        ``crossing`` (the lower edge's kind); ``margin_min``, ``margin_max``
-        (smallest and largest stability margin 1 - max|mu| over the band's sampled
-        orbits); ``omega_best`` (rad/s, where the margin is largest);
-        ``recommended_low``, ``recommended_high`` (rad/s, the part of the band
-        whose margin is at least ``fraction`` of ``margin_max``).
-    """
+    """omega_min, prediction, upper edge, margins and recommended band for one model."""
     r = min_stride_frequency(params, model, control=control, **kw)
     pred = predict.min_stride_frequency(params)
     row = {"model": model, "omega_min": r.omega, "prediction": pred,
@@ -72,8 +45,7 @@ def band_summary(params: ModelParams, model: str, control=None, fraction=0.5, **
 
 
 def design_table(params: ModelParams, control=None, models=None, **kw) -> pd.DataFrame:
-    """:func:`band_summary` for every available model (extended included when built):
-    a frame with one row per model and :func:`band_summary`'s keys as columns.
+    """:func:`band_summary` for every available model (extended included when built).
 
     ``control`` given as ``{"kp": value}`` is applied to every model; pass
     ``control="paper"`` for the paper's gains per model (150 / 300 / defaults).
