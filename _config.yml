@@ -38,6 +38,7 @@ sphinx:
     nb_render_markdown_format: myst
     html_css_files: [frontal.css]
     html_static_path: [book/_static]
+    add_module_names: false  # API entries show the name, the section says the module
     autodoc_member_order: bysource
     autodoc_typehints: description
     autodoc_default_options:

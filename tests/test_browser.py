@@ -135,7 +135,7 @@ async () => {
   const out = {text: [], math: [], overflow: [], links: [], pageWidth: null};
   const skip = "pre, code, script, style, mjx-container, .math, kbd, samp, textarea";
   const walker = document.createTreeWalker(document.body, NodeFilter.SHOW_TEXT);
-  const chunks = [];
+  const chunks = [], apiChunks = [];
   for (let n = walker.nextNode(); n; n = walker.nextNode()) {
     const el = n.parentElement;
     if (!el || el.closest(skip)) continue;
@@ -143,9 +143,11 @@ async () => {
     if (!el.getClientRects().length) continue;              // not displayed
     const cs = getComputedStyle(el);
     if (cs.visibility === "hidden") continue;
-    chunks.push(n.textContent);
+    // the API reference describes values ("nan where none was found"): no nan check there
+    (el.closest("dl.py") ? apiChunks : chunks).push(n.textContent);
   }
   out.text = chunks;
+  out.apiText = apiChunks;
   // formulas: every Sphinx math element holds a typeset MathJax container, without errors
   for (const el of document.querySelectorAll(".math")) {
     if (!el.querySelector("mjx-container")) out.math.push("not typeset: " + el.textContent.slice(0, 80));
@@ -193,6 +195,7 @@ def _problems(result: dict, page: str, width: str) -> list[str]:
     text = " ".join(result["text"])
     for m in re.finditer(NAN_INF, text):
         bad.append(f"visible {m.group(0)!r}: …{text[max(0, m.start() - 40):m.end() + 40]}…")
+    text += " " + " ".join(result.get("apiText", []))
     for raw in RAW:
         i = text.find(raw)
         if i >= 0:
