@@ -56,3 +56,14 @@ def test_chapter_cross_references_use_the_same_numbers():
             seen += 1
             assert int(n) == int(f), f"{p.name}: 'chapter {n}' links chapter {f}"
     assert seen
+
+
+def test_a_chapter_gives_one_rerun_instruction():
+    """The rerun box is a chapter's only rerun recipe: its prose gives no second command
+    (the getting-started page and the introduction explain the options)."""
+    for p in R.chapter_numbers():
+        if p.stem == "01_introduction":
+            continue
+        text = _markdown(p)
+        for recipe in ("papermill book/", "reproduce --chapter", "reproduce --recompute"):
+            assert recipe not in text, f"{p.name} gives a second rerun instruction: {recipe}"
