@@ -57,6 +57,7 @@ def _sources():
     yield from (ROOT / "book").glob("*.ipynb")
     yield from (ROOT / "book").glob("*.md")
     yield from (ROOT / "book" / "_static").glob("*")
+    yield from (ROOT / "book" / "_ext").glob("*.py")
     yield from (ROOT / "frontal").rglob("*.py")
     yield from (ROOT / "data").glob("*")
     yield from (ROOT / f for f in ("_toc.yml", "_config.yml"))
