@@ -128,12 +128,17 @@ def claims_list_markdown() -> str:
 
 
 def chapter_titles(book_dir=None) -> dict:
-    """``{notebook stem: its first '# ' heading}`` for the chapters under ``book/``."""
+    """``{page stem: its first '# ' heading}`` for the pages under ``book/`` (notebooks
+    and Markdown pages)."""
     import json
     from pathlib import Path
 
     book_dir = Path(book_dir) if book_dir else ROOT / "book"
     out = {}
+    for md in sorted(book_dir.glob("*.md")):
+        heads = [ln[2:].strip() for ln in md.read_text().splitlines() if ln.startswith("# ")]
+        if heads:
+            out[md.stem] = heads[0]
     for nb in sorted(book_dir.glob("*.ipynb")):
         try:
             cells = json.loads(nb.read_text())["cells"]
