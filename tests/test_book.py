@@ -35,7 +35,7 @@ def built_book(tmp_path_factory):
     try:
         chs = chapters(ROOT)
         (tmp / "book").mkdir()
-        # every chapter except the introduction first: it shows the ledger they fill
+        # every chapter before the first page: it shows the ledger they fill
         order = chs[1:] + chs[:1]
         for nb in order:
             if nb.suffix == ".ipynb":
@@ -47,8 +47,9 @@ def built_book(tmp_path_factory):
             os.environ.pop("FRONTAL_DATA", None)
         else:
             os.environ["FRONTAL_DATA"] = old
-    if (ROOT / "book" / "_static").exists():
-        shutil.copytree(ROOT / "book" / "_static", tmp / "book" / "_static")
+    for d in ("_static", "_ext"):  # the book's CSS and its Sphinx hook (book/_ext)
+        if (ROOT / "book" / d).exists():
+            shutil.copytree(ROOT / "book" / d, tmp / "book" / d)
     if (ROOT / "book" / "figures").exists():
         shutil.copytree(ROOT / "book" / "figures", tmp / "book" / "figures")
     cfg = yaml.safe_load((ROOT / "_config.yml").read_text())
