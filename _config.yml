@@ -3,7 +3,7 @@ title: "frontal: minimum stride frequency for frontal-plane stability"
 author: the frontal team
 copyright: "2026"
 only_build_toc_files: true
-exclude_patterns: [_build, .venv, data, .pytest_cache, "**/.ipynb_checkpoints", README.md, benchmarks, tests, "book/_static"]
+exclude_patterns: [_build, .venv, data, .pytest_cache, "**/.ipynb_checkpoints", README.md, benchmarks, tests, "book/_static", "book/_ext"]
 
 execute:
   # jupyter-cache cannot see changes to frontal/ or data/, so always execute;
@@ -21,7 +21,16 @@ sphinx:
   - sphinx.ext.autodoc
   - sphinx.ext.napoleon
   - sphinxarg.ext
+  - sphinx.ext.autosummary
+  # MathJax from the book's own files (package sphinx-mathjax-offline, requirements.txt):
+  # it copies MathJax into _build/html/_static/mathjax, so math renders offline
+  - sphinx-mathjax-offline
+  # the API page's signatures as a caller writes them (book/_ext/frontal_api.py)
+  local_extensions:
+    frontal_api: book/_ext
   config:
+    autosummary_generate: false
+    mathjax_path: mathjax/tex-chtml.js
     html_show_copyright: false
     nb_merge_streams: true
     # Markdown that cells display (rerun boxes, generated paragraphs) is MyST, so
@@ -29,6 +38,7 @@ sphinx:
     nb_render_markdown_format: myst
     html_css_files: [frontal.css]
     html_static_path: [book/_static]
+    add_module_names: false  # API entries show the name, the section says the module
     autodoc_member_order: bysource
     autodoc_typehints: description
     autodoc_default_options:
@@ -40,5 +50,7 @@ sphinx:
     suppress_warnings: [mystnb.unknown_mime_type]
 
 html:
+  # chapter numbers run on across the numbered parts (else Sphinx restarts at 1 in each)
+  use_multitoc_numbering: true
   use_issues_button: false
   use_repository_button: false

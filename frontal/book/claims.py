@@ -114,7 +114,7 @@ def claims_list_markdown() -> str:
     """The book's appendix page listing the claims (``book/claims_list.md``), from :data:`CLAIMS`."""
     out = ["(claims-list)=", "# The paper's claims", "",
            "Every quantitative or checkable claim of the paper, with the id the claims",
-           "ledger of the [first page](01_introduction.ipynb) uses. Per id, the ledger gives",
+           "ledger of the [first page](index.ipynb) uses. Per id, the ledger gives",
            "the paper's value, ours, the difference, a verdict (reproduced / partly / not /",
            "not yet computed), the criterion that decided it, and a link to the section that",
            "tests it. A claim is never dropped for disagreeing.", "",
@@ -133,12 +133,17 @@ def claims_list_markdown() -> str:
 
 
 def chapter_titles(book_dir=None) -> dict:
-    """``{notebook stem: its first '# ' heading}`` for the chapters under ``book/``."""
+    """``{page stem: its first '# ' heading}`` for the pages under ``book/`` (notebooks
+    and Markdown pages)."""
     import json
     from pathlib import Path
 
     book_dir = Path(book_dir) if book_dir else ROOT / "book"
     out = {}
+    for md in sorted(book_dir.glob("*.md")):
+        heads = [ln[2:].strip() for ln in md.read_text().splitlines() if ln.startswith("# ")]
+        if heads:
+            out[md.stem] = heads[0]
     for nb in sorted(book_dir.glob("*.ipynb")):
         try:
             cells = json.loads(nb.read_text())["cells"]
