@@ -109,6 +109,18 @@ def stability_map(params: ModelParams, model="fixed_hip", omegas=None, executor=
     return df
 
 
+@functools.cache
+def stability_cmap():
+    """Blues below |mu| = 1 (stable, never paler than a clear blue), greys to dark red above
+    it, with a sharp step at 1 so that a barely stable cell is not taken for an unstable one."""
+    from matplotlib.colors import ListedColormap
+    import matplotlib as mpl
+
+    lo = mpl.colormaps["Blues_r"](np.linspace(0.05, 0.6, 128))
+    hi = mpl.colormaps["OrRd"](np.linspace(0.12, 0.9, 128))
+    return ListedColormap(np.vstack([lo, hi]), name="stability")
+
+
 def plot_map(df: pd.DataFrame, ax=None, vmax=1.5, predictors=True, params=None):
     """Colour by the largest multiplier modulus, its contour at 1, no-cycle regions hatched by reason."""
     import matplotlib.pyplot as plt
@@ -122,7 +134,8 @@ def plot_map(df: pd.DataFrame, ax=None, vmax=1.5, predictors=True, params=None):
     X, Y = np.meshgrid(piv.columns.values, piv.index.values)
     Z = np.clip(piv.values, 0, vmax)
     norm = TwoSlopeNorm(vmin=0.0, vcenter=1.0, vmax=vmax)
-    pc = ax.pcolormesh(X, Y, np.ma.masked_invalid(Z), cmap="RdBu_r", norm=norm, shading="nearest")
+    pc = ax.pcolormesh(X, Y, np.ma.masked_invalid(Z), cmap=stability_cmap(), norm=norm,
+                       shading="nearest")
     try:
         ax.contour(X, Y, np.nan_to_num(piv.values, nan=vmax), levels=[1.0], colors="k",
                    linewidths=1.2)
@@ -133,20 +146,22 @@ def plot_map(df: pd.DataFrame, ax=None, vmax=1.5, predictors=True, params=None):
                "leading_liftoff": "<", "negative_touchdown_force": ">", "no_liftoff": "D"}
     for reason, g in lost.groupby("reason"):
         ax.scatter(g.omega, g[name], marker=markers.get(reason, "."), s=10, c="0.35",
-                   label=f"no cycle: {reason}")
+                   label=f"no cycle: {reason.replace('_', ' ')}")
     if predictors and params is not None:
         from . import predict
 
         vals = np.array(sorted(df[name].unique()))
         pred = [predict.min_stride_frequency(with_value(params, name, v)) for v in vals]
-        ax.plot(pred, vals, "g--", lw=1.5, label=r"paper: $\omega_n+\omega_p$ (eq. 5)")
+        ax.plot(pred, vals, "--", color="#2ca02c", lw=1.5,
+                label=r"paper: $\omega_n+\omega_p$ (eq. 5)")
         if name == "hip_width":
             ax.axhline(predict.min_hip_width(params), color="m", ls=":", lw=1.5,
-                       label=r"paper: $w_{min}=4\sqrt{l_{eq}}/\omega_n$ (eq. 3)")
+                       label=r"paper: $w_{\min}=4\sqrt{l_{eq}}/\omega_n$ (eq. 3)")
     ax.set_xlabel(r"stride frequency $\omega_s$ (rad/s)")
     ax.set_ylabel({"hip_width": "hip width w (m)",
                    "natural_frequency": r"natural frequency $\omega_n$ (rad/s)"}.get(name, name))
     ax.set_title(df.attrs.get("model", ""))
-    plt.colorbar(pc, ax=ax, label=r"largest $|\mu|$ (black: $|\mu|=1$)")
-    ax.legend(fontsize=7, loc="best")
+    plt.colorbar(pc, ax=ax, label=r"largest $|\mu|$ (blue: stable; black line: $|\mu|=1$)")
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2,
+              frameon=False)
     return ax

@@ -76,13 +76,15 @@ class Trajectory:
         axs = fig.subplots(4, 1, sharex=True)
         t = self.t
         axs[0].plot(t, self.points["torso"][:, 0], label="torso x")
-        axs[0].set_ylabel("torso x (m)")
+        axs[0].set_ylabel("torso lateral\nposition $x$ (m)")
         axs[1].plot(t, self.y[:, 0], label="stance leg")
         axs[1].plot(t, self.y[:, 4], label="swing / leading leg")
         axs[1].set_ylabel("leg length (m)")
         axs[1].legend(fontsize=8)
         axs[2].plot(t, np.degrees(self.y[:, 1]))
-        axs[2].set_ylabel(f"{self.state_names[1]} (deg)")
+        tilt = self.state_names[1]
+        axs[2].set_ylabel({"theta_a": r"leg tilt $\theta_a$ (deg)",
+                           "theta_h": r"pelvis tilt $\theta_h$ (deg)"}.get(tilt, f"{tilt} (deg)"))
         axs[3].plot(t, self.forces[:, 0], label="stance / trailing")
         axs[3].plot(t, self.forces[:, 1], label="leading")
         axs[3].set_ylabel("leg force (N)")
@@ -92,7 +94,7 @@ class Trajectory:
         for ax in axs:
             ax.fill_between(t, 0, 1, where=ds, transform=ax.get_xaxis_transform(),
                             color="0.9", lw=0)
-        axs[0].set_title(f"{self.model}, $\\omega_s$ = {self.omega:.2f} rad/s "
+        axs[0].set_title(f"{self.model.replace('_', ' ')} model, $\\omega_s$ = {self.omega:.2f} rad/s "
                          "(grey: double support)")
         fig.tight_layout()
         return fig

@@ -12,8 +12,56 @@ from ..dynamics.layout import pack
 from ..dynamics.models import get_model
 
 MODEL_LABELS = {"fixed_hip": "fixed hip", "fixed_ankle": "fixed ankle", "extended": "extended"}
-MODEL_COLORS = {"fixed_hip": "C0", "fixed_ankle": "C1", "extended": "C2"}
+MODEL_COLORS = {"fixed_hip": "#1f77b4", "fixed_ankle": "#e6750a", "extended": "#7b3f9e"}
+"""The book's one colour per model (blue, orange, purple); every figure takes its model
+colours from here."""
+PAPER_COLOR = "#2ca02c"
+"""Colour of the paper's predictions (eq. 5, eq. 3) in every figure."""
 OMEGA_LABEL = r"$\omega_{s,\min}$ (rad/s)"
+FIGURE_DPI = 2
+"""Figures are rendered at this multiple of their display resolution (2: "retina")."""
+
+
+def model_color(model: str) -> str:
+    """The colour of ``model`` (``fixed_hip``, ``fixed_ankle`` or ``extended``)."""
+    try:
+        return MODEL_COLORS[model]
+    except KeyError:
+        raise ValueError(f"model must be one of {sorted(MODEL_COLORS)}, got {model!r}") from None
+
+
+def book_style() -> None:
+    """Matplotlib settings of the book's figures: PNGs at twice the display resolution,
+    legends on a near-opaque white box, no font below 7 pt. Call once per chapter."""
+    import matplotlib as mpl
+
+    mpl.rcParams.update({"legend.framealpha": 0.9, "legend.fontsize": 8,
+                         "savefig.dpi": 2 * 100, "figure.dpi": 100})
+    try:
+        from matplotlib_inline.backend_inline import set_matplotlib_formats
+
+        set_matplotlib_formats("retina")
+    except ImportError:  # not in a notebook kernel
+        pass
+
+
+def shades(model: str, n: int) -> list:
+    """``n`` shades of ``model``'s colour, dark to light, for several curves of one model."""
+    from matplotlib.colors import to_rgb
+
+    base = np.array(to_rgb(model_color(model)))
+    ts = np.linspace(-0.45, 0.45, n) if n > 1 else np.zeros(1)
+    return [tuple(base * (1 + t)) if t < 0 else tuple(base + (1 - base) * t) for t in ts]
+
+
+CURVE_MARKERS = ("o", "s", "^", "D", "v", "P")
+"""Markers that tell apart the curves of one model (drawn in its shades)."""
+
+
+def legend_below(ax, ncol=2, **kw):
+    """A legend under the axes, so that it never covers data."""
+    return ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=ncol,
+                     frameon=False, **kw)
 
 
 def _segments(pts):
@@ -101,23 +149,37 @@ def sweep_plot(ax, df, x, xlabel, by="curve", y="omega_min", xscale=1.0, predict
     event margin reaches zero, a fall or a fold), not by a multiplier leaving
     the unit circle.
     """
+    from .tables import label as _words
+
     any_lost = False
     bases = []
     for label, g in df.groupby(by, sort=False):
-        # "<curve>, w = ... m" variants share their curve's colour, dashed
         base, _, variant = str(label).partition(", w = ")
         if base not in bases:
             bases.append(base)
+    models = list(dict.fromkeys(df.model)) if "model" in df else []
+    one = models[0] if len(models) == 1 and models[0] in MODEL_COLORS else None
+    tones = shades(one, len(bases)) if one else None
+    for label, g in df.groupby(by, sort=False):
+        # "<curve>, w = ... m" variants share their curve's colour, dashed; the curves of
+        # one model are shades of its colour, told apart by their markers
+        base, _, variant = str(label).partition(", w = ")
         i = bases.index(base)
+        if by == "model" and label in MODEL_COLORS:
+            col, mk = model_color(label), marker
+        elif tones is not None:
+            col, mk = tones[i], CURVE_MARKERS[i % len(CURVE_MARKERS)]
+        else:
+            col, mk = f"C{i}", marker
         g = g.sort_values(x)
-        ax.plot(g[x] * xscale, g[y], marker + ("--" if variant else "-"), ms=4, color=f"C{i}",
-                label=str(label))
+        ax.plot(g[x] * xscale, g[y], mk + ("--" if variant else "-"), ms=4, color=col,
+                label=_words(MODEL_LABELS.get(label, str(label))))
         if "crossing" in g:
             lost = g[g.crossing.isin(NON_MULTIPLIER_EDGES)]
-            ax.plot(lost[x] * xscale, lost[y], marker, ms=6, mfc="white", color=f"C{i}")
+            ax.plot(lost[x] * xscale, lost[y], mk, ms=6, mfc="white", color=col)
             any_lost = any_lost or len(lost) > 0
         if prediction and not variant:
-            ax.plot(g[x] * xscale, g["omega_pred"], ":", color=f"C{i}", lw=1)
+            ax.plot(g[x] * xscale, g["omega_pred"], ":", color=col, lw=1)
     if prediction:
         ax.plot([], [], "k:", lw=1, label=r"paper eq. 5: $\omega_n+\omega_p$")
     if any_lost:
@@ -126,7 +188,7 @@ def sweep_plot(ax, df, x, xlabel, by="curve", y="omega_min", xscale=1.0, predict
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=6)
+    legend_below(ax, ncol=2, fontsize=7)
     return ax
 
 
@@ -276,7 +338,7 @@ def at_a_glance(branches, ledger, params, path=None):
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.8), gridspec_kw={"width_ratios": [1.5, 1]})
     multiplier_plot(a, branches)
     pred = float(eq5(params))
-    a.axvline(pred, color="g", ls=":", lw=1.5, label=rf"paper eq. 5: $\omega_n+\omega_p$ = {pred:.2f} rad/s")
+    a.axvline(pred, color=PAPER_COLOR, ls=":", lw=1.5, label=rf"paper eq. 5: $\omega_n+\omega_p$ = {pred:.2f} rad/s")
     for m in ("fixed_hip", "fixed_ankle"):
         om = branches[branches.model == m].omega_min
         if len(om) and np.isfinite(om.iloc[0]):
@@ -294,7 +356,7 @@ def at_a_glance(branches, ledger, params, path=None):
         from pathlib import Path
 
         Path(path).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=110, metadata={"Software": None})
+        fig.savefig(path, dpi=220, metadata={"Software": None})
     return fig
 
 
@@ -327,7 +389,7 @@ def edge_margin_figure(df, model="fixed_ankle", margin="stance_force_touchdown",
     g = g[g.omega <= edge + window]
     fig = fig or plt.figure(figsize=(8, 3.4))
     ax1, ax2 = fig.subplots(1, 2, sharex=True)
-    c = MODEL_COLORS.get(model, "C0")
+    c = model_color(model)
     st_ = g.stable.astype(bool).to_numpy()
     mu = g.max_multiplier.to_numpy()
     ax1.plot(g.omega, np.where(st_, mu, np.nan), "-", color=c, label="stable")
@@ -362,7 +424,7 @@ def band_figure(df, case, ax=None):
 
     g = df[df.case == case].sort_values("omega")
     ax = ax or plt.gca()
-    c = MODEL_COLORS.get(g.model.iloc[0], "C0")
+    c = model_color(g.model.iloc[0])
     st_ = g.stable.astype(bool).to_numpy()
     mu = g.max_multiplier.to_numpy()
     om = g.omega.to_numpy()
@@ -467,7 +529,8 @@ def sampling_figure(df, cases=None, fig=None):
         ax.axhline(1.0, color="k", lw=0.8)
         ax.set_yscale("log")
         ax.set_xlabel(r"stride frequency $\omega_s$ (rad/s)")
-        ax.set_title(f"({'abcdef'[k]}) {model.replace('_', ' ')}, {case}", fontsize=9, loc="left")
+        ax.set_title(f"({'abcdef'[k]}) {MODEL_LABELS.get(model, model)}, {case}", fontsize=9,
+                     loc="left")
         ax.grid(alpha=0.3)
     from matplotlib.ticker import MaxNLocator
 
@@ -511,7 +574,8 @@ def c18_tolerance_figure(df, summary, fig=None):
     ax.grid(alpha=0.3)
     s = summary.sort_values("rtol")
     bx.axhspan(10, 20, color="0.85", label="the paper's claim (10–20 %)")
-    bx.plot(s.rtol, s.median_pct, "o-", color="C2", label="ours: median over the sets")
+    bx.plot(s.rtol, s.median_pct, "o-", color=MODEL_COLORS["extended"],
+            label="ours: median over the sets")
     bx.axhline(0, color="k", lw=0.8)
     bx.set_xscale("log")
     bx.set_xlabel("integrator rtol (atol = rtol / 100)")
@@ -523,3 +587,69 @@ def c18_tolerance_figure(df, summary, fig=None):
         a.invert_xaxis()
     fig.tight_layout()
     return fig
+
+
+def model_bars(ax, values, first=None, prediction=None, models=("fixed_hip", "fixed_ankle", "extended")):
+    """Grouped bars of one quantity per parameter set (rows) and model (columns).
+
+    ``values``: a frame indexed by set with one column per model (omega_s,min in rad/s);
+    ``first``: the same for the first band met from above (black ticks); ``prediction``:
+    one value per set (the paper's eq. 5, stars).
+    """
+    xs = np.arange(len(values))
+    present = [m for m in models if m in values]
+    wdt = 0.8 / max(len(present), 1)
+    for i, m in enumerate(present):
+        off = (i - (len(present) - 1) / 2) * wdt
+        ax.bar(xs + off, values[m], wdt * 0.92, color=model_color(m), label=MODEL_LABELS[m])
+        if first is not None and m in first:
+            ax.plot(xs + off, first.loc[values.index, m], "k_", ms=12)
+    if first is not None:
+        ax.plot([], [], "k_", ms=12, label="first band met from above")
+    if prediction is not None:
+        ax.plot(xs, prediction, "*", color=PAPER_COLOR, mec="k", mew=0.5, ms=11,
+                label=r"paper eq. 5: $\omega_n+\omega_p$")
+    ax.set_xticks(xs, [str(v) for v in values.index])
+    ax.set_ylabel(OMEGA_LABEL)
+    ax.grid(alpha=0.3, axis="y")
+    return ax
+
+
+def passive_active_bars(ax, both):
+    """omega_s,min without (pale) and with (solid) the stance PD, per set and model.
+
+    ``both``: rows of :func:`frontal.book.studies_extended.active_vs_passive` (columns
+    set, model, passive, active).
+    """
+    from matplotlib.patches import Patch
+
+    xs = np.arange(len(both))
+    cols = [model_color(m) for m in both.model]
+    ax.bar(xs - 0.2, both.passive, 0.4, color=cols, alpha=0.4)
+    ax.bar(xs + 0.2, both.active, 0.4, color=cols)
+    ax.set_xticks(xs, [f"{s}\n{MODEL_LABELS.get(m, m)}" for s, m in zip(both.set, both.model)],
+                  fontsize=7, rotation=90)
+    ax.set_ylabel(OMEGA_LABEL)
+    handles = [Patch(color=model_color(m), label=MODEL_LABELS[m])
+               for m in dict.fromkeys(both.model)]
+    handles += [Patch(color="0.6", alpha=0.4, label="passive (pale)"),
+                Patch(color="0.3", label="stance PD (solid)")]
+    ax.grid(alpha=0.3, axis="y")
+    return handles
+
+
+def gain_plot(ax, gains):
+    """omega_s,min against the stance gain (relative to the paper's), one line per model;
+    a cross at the bottom where no stable cycle is found. ``gains``: rows of
+    :func:`frontal.book.studies_compare.gain_study` (model, factor, omega_min, found)."""
+    for m in [m for m in MODEL_COLORS if m in set(gains.model)]:
+        g = gains[gains.model == m].sort_values("factor")
+        ax.plot(g.factor, g.omega_min, "o-", color=model_color(m), label=MODEL_LABELS[m])
+    lost = gains[~gains.found.astype(bool)]
+    lo = ax.get_ylim()[0]
+    ax.plot(lost.factor, [lo] * len(lost), "x", color="k", label="no stable cycle")
+    ax.set_xscale("log", base=2)
+    ax.set_xlabel(r"stance gain $K_P$ / paper's $K_P$ (−)")
+    ax.set_ylabel(OMEGA_LABEL)
+    ax.grid(alpha=0.3)
+    return ax

@@ -21,21 +21,21 @@ HEADERS = {
     "omega": "ω_s (rad/s)",
     "omega_min": "ω_s,min (rad/s)",
     "omega_min_lowest": "lowest band's lower edge (rad/s)",
-    "omega_pred": "eq. 5: ω_n + ω_p (rad/s)",
+    "omega_pred": "eq. 5: $\\omega_n+\\omega_p$ (rad/s)",
     "omega_n": "ω_n (rad/s)",
     "omega_n_target": "ω_n (rad/s)",
     "omega_p": "ω_p (rad/s)",
     "upper_edge": "upper edge (rad/s)",
-    "crossing": "lower edge",
-    "mass": "m (kg)",
-    "stiffness": "k (N/m)",
-    "leg_length": "l0 (m)",
-    "hip_width": "w (m)",
-    "w_threshold": "threshold w (m)",
-    "w_min": "threshold w_min (m)",
-    "w_min_eq3": "eq. 3 w_min (m)",
-    "gyration_radius": "r_g (m)",
-    "max_multiplier": "max |μ|",
+    "crossing": "kind of the lower edge",
+    "mass": "mass $m$ (kg)",
+    "stiffness": "stiffness $k$ (N/m)",
+    "leg_length": "leg length l0 (m)",
+    "hip_width": "hip width $w$ (m)",
+    "w_threshold": "threshold width $w$ (m)",
+    "w_min": "threshold width w_min (m)",
+    "w_min_eq3": "eq. 3: w_min (m)",
+    "gyration_radius": "gyration radius r_g (m)",
+    "max_multiplier": "largest multiplier |μ|",
     "rise_pct": "rise (%)",
     "change_pct": "change (%)",
     "difference_pct": "difference (%)",
@@ -44,25 +44,105 @@ HEADERS = {
     "recommended_low": "recommended from (rad/s)",
     "recommended_high": "recommended to (rad/s)",
     "prediction": "eq. 5 (rad/s)",
-    "leg_mass_offset": "l_m (m)",
+    "leg_mass_offset": "leg-mass offset l_m (m)",
     "factor": "K_P / paper's K_P",
-    "w_from": "w from (m)",
-    "w_to": "w to (m)",
-    "omega_from": "ω_s,min at w from (rad/s)",
-    "omega_to": "ω_s,min at w to (rad/s)",
+    "w_from": "$w$ from (m)",
+    "w_to": "$w$ to (m)",
+    "omega_from": "ω_s,min at $w$ from (rad/s)",
+    "omega_to": "ω_s,min at $w$ to (rad/s)",
     "k_hat": "k̂ (−)",
     "omega_hat": "ω̂_s,min (−)",
     "found": "stable cycle found",
     "reason": "reason",
     "bands": "stable bands (rad/s)",
-    "sqrt_leq_over_rho": "√l_eq/ρ_min (√m/m)",
+    "sqrt_leq_over_rho": "√l_eq/ρ_min ($\\sqrt{\\mathrm{m}}$/m)",
     "model": "model",
     "curve": "curve",
-    "set": "set",
+    "set": "parameter set",
     "variant": "variant",
     "index": "#",
 }
 """Readable headers (with units) for the column names the studies use."""
+
+# ---------------------------------------------------------------------------
+# symbols as math, identifiers as words: the one mapping every table and figure uses
+# ---------------------------------------------------------------------------
+SYMBOLS = {
+    "ω̂_s,min": r"\hat\omega_{s,\min}", "ω_s,min": r"\omega_{s,\min}", "ω_max": r"\omega_{\max}",
+    "ω_n²": r"\omega_n^2", "ω_n": r"\omega_n", "ω_p": r"\omega_p", "ω_s": r"\omega_s",
+    "ω_b": r"\omega_b", "√l_eq/ρ_min": r"\sqrt{l_{eq}}/\rho_{\min}", "l_eq": r"l_{eq}",
+    "ρ_min": r"\rho_{\min}", "w_min": r"w_{\min}", "r_g": "r_g", "l_m": "l_m", "l0": "l_0",
+    "K_P": "K_P", "max |μ|": r"\max|\mu|", "max|μ|": r"\max|\mu|", "|μ|": r"|\mu|",
+    "k̂": r"\hat k", "θ_a": r"\theta_a", "1 − max|μ|": r"1-\max|\mu|",
+}
+"""Plain-text symbols (as the studies' labels write them) and their TeX."""
+
+_SYMBOL_RE = re.compile(r"(?<![\w$\\])(" + "|".join(
+    re.escape(k) for k in sorted(SYMBOLS, key=len, reverse=True)) + r")(?![\w])")
+
+WORDS = {
+    # models and parameter sets
+    "fixed_hip": "fixed hip", "fixed_ankle": "fixed ankle", "extended": "extended",
+    "light_soft": "light, soft", "heavy_stiff": "heavy, stiff", "long_leg": "long leg",
+    "heavy_soft": "heavy, soft",
+    # convention variants
+    "damping_ratio": "damping ratio", "swing_fraction": "swing fraction",
+    "torso_offset": "torso offset", "gyration_radius": "gyration radius",
+    "leg_length": "leg length",
+    # how a stable band ends
+    "scan_limit": "end of the scan", "solver_failure": "solver failure",
+    "max_step": "largest step",
+    # event margins that name an edge
+    "stance_force_touchdown": "stance force before touchdown",
+    "stance_force_min": "smallest stance force",
+    "leading_force_touchdown": "leading-leg force after touchdown",
+    "leading_force_min": "smallest leading-leg force",
+    "trailing_force_dip": "trailing-leg force dip",
+    "swing_lift": "swing-foot lift", "swing_clearance": "swing-foot clearance",
+    "swing_dip": "swing-foot dip", "tilt_margin": "tilt margin",
+    "double_support_time": "double-support time",
+    # why no cycle exists
+    "early_touchdown": "early touchdown", "leading_liftoff": "leading leg lifts off",
+    "negative_touchdown_force": "negative touchdown force",
+    "swing_foot_below_ground": "swing foot below ground", "no_orbit": "no cycle found",
+    "no_liftoff": "no liftoff", "no_touchdown": "no touchdown",
+    "max_steps": "step limit", "step_too_small": "step too small",
+    # the fitted claim features
+    "C3_fixed_hip": "C3, fixed hip", "C3_fixed_ankle": "C3, fixed ankle",
+    "C4_narrow": "C4, narrow hips", "C4_wide": "C4, wide hips",
+    "C5_narrow": "C5, narrow hips", "C5_wide": "C5, wide hips",
+    "C8_11": "C8, ω_n = 11 rad/s", "C8_14": "C8, ω_n = 14 rad/s",
+    "C13_0": "C13, fresh model 1", "C13_1": "C13, fresh model 2", "C13_2": "C13, fresh model 3",
+    "claim_ssr": "squared residual of the claim", "ssr": "total squared residual",
+    "omega_min": "ω_s,min", "omega_max": "ω_max", "t_liftoff": "liftoff time",
+}
+"""Words for the identifiers the studies write into their frames (the one mapping)."""
+
+_WORD_RE = re.compile(r"(?<![\w.])(" + "|".join(
+    re.escape(k) for k in sorted(WORDS, key=len, reverse=True)) + r")(?![\w])")
+
+
+def words(text) -> str:
+    """``text`` with every identifier of :data:`WORDS` replaced by its words."""
+    return _WORD_RE.sub(lambda m: WORDS[m.group(1)], str(text)) if isinstance(text, str) else text
+
+
+def math_text(text, html: bool = False) -> str:
+    """``text`` with the plain-text symbols of :data:`SYMBOLS` as math: ``$...$`` (MyST
+    and matplotlib mathtext), or ``\\(...\\)`` with ``html`` (inside HTML tables)."""
+    if not isinstance(text, str):
+        return text
+    a, b = (r"\(", r"\)") if html else ("$", "$")
+    parts = re.split(r"(\$[^$]+\$)", text)  # math already written as math stays as it is
+    return "".join((a + q[1:-1] + b) if q.startswith("$") and q.endswith("$") and len(q) > 1
+                   else _SYMBOL_RE.sub(lambda m: a + SYMBOLS[m.group(1)] + b, q)
+                   for q in parts)
+
+
+def label(text) -> str:
+    """A figure or legend label as the book shows it: identifiers as words, symbols as math."""
+    return math_text(words(text))
+
 
 _CSS = [
     {"selector": "", "props": "border-collapse: collapse; font-size: 0.85em;"},
@@ -78,11 +158,12 @@ def header(name) -> str:
         parts = [header(n) if i == 0 else _label(n) for i, n in enumerate(name)
                  if str(n) != ""]
         return ", ".join(parts)
-    return HEADERS.get(str(name), str(name).replace("_", " "))
+    return HEADERS.get(str(name), words(str(name)).replace("_", " "))
 
 
 def _label(v) -> str:
     if isinstance(v, str):
+        v = words(v)
         return v.replace("_", " ") if v.isidentifier() else v
     if isinstance(v, float):
         return f"{v:g}"
@@ -113,11 +194,23 @@ def _fmt(digits):
             dec = max(0, digits - 1 - int(math.floor(math.log10(abs(r)))))
             txt = f"{r:,.{dec}f}"
             return txt.rstrip("0").rstrip(".") if "." in txt else txt
-        return str(v).replace("_", " ") if isinstance(v, str) and v in _MODEL_WORDS else str(v)
+        return math_text(words(v), html=True) if isinstance(v, str) else str(v)
     return f
 
 
-_MODEL_WORDS = {"fixed_hip", "fixed_ankle", "extended"}
+def _fixed(decimals, fallback):
+    """Floats with exactly ``decimals`` decimals (one precision for a quantity)."""
+    def f(v):
+        if isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_, numbers.Integral)) \
+                and math.isfinite(v):
+            return f"{float(v):,.{decimals}f}"
+        return fallback(v)
+    return f
+
+
+UNIT_DECIMALS = {"(rad/s)": 2}
+"""Decimals of a quantity by the unit its header ends with: every stride frequency in
+the book's tables has two (a table about convergence asks for more with ``decimals``)."""
 
 
 def _level_label(name, value) -> str:
@@ -150,7 +243,8 @@ def flat(df: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
-def table(df: pd.DataFrame, digits: int = 4, headers: dict | None = None, caption: str | None = None):
+def table(df: pd.DataFrame, digits: int = 4, headers: dict | None = None, caption: str | None = None,
+          decimals: int | None = None):
     """The book's table: a Styler of :func:`flat` ``df`` rounded to ``digits`` significant digits.
 
     Parameters
@@ -163,14 +257,31 @@ def table(df: pd.DataFrame, digits: int = 4, headers: dict | None = None, captio
         Extra ``{column: header}`` renames, applied before the defaults.
     caption : str, optional
         Caption shown above the table.
+    decimals : int, optional
+        Decimals of the stride frequencies (columns in rad/s); default
+        :data:`UNIT_DECIMALS`.
+
+    Identifiers in cells become words (:data:`WORDS`) and symbols in headers and
+    cells become math (:func:`math_text`), typeset in the page.
     """
     if headers:
         df = df.rename(columns=headers)
     out = flat(df)
-    sty = (out.style.hide(axis="index").format(_fmt(digits))
-           .set_table_styles(_CSS))
+    base = _fmt(digits)
+    fmts = []
+    for c in out.columns:
+        f = base
+        for unit, dec in UNIT_DECIMALS.items():
+            if str(c).endswith(unit):
+                f = _fixed(dec if decimals is None else decimals, base)
+        fmts.append(f)
+    out.columns = [math_text(str(c), html=True) for c in out.columns]
+    if out.columns.duplicated().any():
+        raise ValueError(f"table columns must be unique after renaming, got {list(out.columns)}")
+    sty = (out.style.hide(axis="index").format(dict(zip(out.columns, fmts)))
+           .set_table_styles(_CSS).set_table_attributes('class="tex2jax_process"'))
     if caption:
-        sty = sty.set_caption(caption)
+        sty = sty.set_caption(math_text(words(caption), html=True))
     return sty
 
 

@@ -1,0 +1,115 @@
+"""How the book shows results: one colour per model, identifiers as words, symbols as math."""
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.colors as mcolors  # noqa: E402
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+import pytest  # noqa: E402
+
+from frontal.book import plots, tables  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+MODELS = ("fixed_hip", "fixed_ankle", "extended")
+
+
+def _same(a, b) -> bool:
+    return np.allclose(mcolors.to_rgba(a)[:3], mcolors.to_rgba(b)[:3])
+
+
+def test_palette_gives_each_model_its_own_colour():
+    cols = [plots.model_color(m) for m in MODELS]
+    assert len({mcolors.to_hex(c) for c in cols}) == 3
+    assert all(not _same(c, plots.PAPER_COLOR) for c in cols)
+    with pytest.raises(ValueError, match="model"):
+        plots.model_color("fixed_knee")
+
+
+def _lines_by_label(ax):
+    return {h.get_label(): h for h in ax.get_lines() + list(ax.patches) if h.get_label()}
+
+
+def test_per_model_figures_take_the_palette_colour():
+    """A figure that draws models draws each in its palette colour, whatever the row order
+    of its data (a groupby in alphabetical order once swapped two models' colours)."""
+    gains = pd.DataFrame({"model": ["fixed_hip", "extended", "fixed_ankle"] * 2,
+                          "factor": [1.0] * 3 + [2.0] * 3,
+                          "omega_min": [15.0, 14.0, 13.0, 14.5, 13.5, 12.5],
+                          "found": [True] * 6})
+    fig, ax = plt.subplots()
+    plots.gain_plot(ax, gains.iloc[::-1])
+    for m in MODELS:
+        (line,) = [ln for ln in ax.get_lines() if ln.get_label() == plots.MODEL_LABELS[m]]
+        assert _same(line.get_color(), plots.MODEL_COLORS[m])
+    plt.close(fig)
+
+    vals = pd.DataFrame({"extended": [14.0, 15.0], "fixed_hip": [15.0, 16.0],
+                         "fixed_ankle": [15.1, 16.1]}, index=["benchmark", "long_leg"])
+    fig, ax = plt.subplots()
+    plots.model_bars(ax, vals, prediction=[16.0, 17.0])
+    for cont in ax.containers:
+        m = {v: k for k, v in plots.MODEL_LABELS.items()}[cont.get_label()]
+        assert all(_same(b.get_facecolor(), plots.MODEL_COLORS[m]) for b in cont)
+    plt.close(fig)
+
+    both = pd.DataFrame({"set": ["benchmark"] * 3, "model": list(MODELS),
+                         "passive": [15.0, 15.1, 14.0], "active": [15.0, 14.0, 13.0]})
+    fig, ax = plt.subplots()
+    handles = plots.passive_active_bars(ax, both)
+    for cont in ax.containers:
+        for bar, m in zip(cont, both.model):
+            assert _same(bar.get_facecolor(), plots.MODEL_COLORS[m])
+    assert {h.get_label() for h in handles} >= {plots.MODEL_LABELS[m] for m in MODELS}
+    plt.close(fig)
+
+
+def _code_cells():
+    for nb in sorted((ROOT / "book").glob("[0-9][0-9]_*.ipynb")):
+        for cell in json.loads(nb.read_text())["cells"]:
+            if cell["cell_type"] == "code":
+                yield nb.name, "".join(cell["source"])
+
+
+def test_no_chapter_picks_its_own_model_colours():
+    """Model colours come from plots.MODEL_COLORS only: no chapter or package module maps a
+    model to a colour itself, and no chapter plots one model per colour-cycle entry."""
+    own_map = re.compile(r"[\"'](fixed_hip|fixed_ankle|extended)[\"']\s*:\s*[\"'](C\d|#|tab:)")
+    cycle_by_model = re.compile(r"color\s*=\s*[\"']C\d[\"']\s+if\s+\w+\s*==\s*[\"']fixed_")
+    for name, src in _code_cells():
+        assert not own_map.search(src), name
+        assert not cycle_by_model.search(src), name
+        for line in src.splitlines():  # a per-model loop that leaves the colour to the cycle
+            if re.search(r"label\s*=\s*\w+\.replace\(\"_\", \" \"\)", line):
+                assert "color=" in line, f"{name}: {line.strip()}"
+    for py in (ROOT / "frontal").rglob("*.py"):
+        if py.name != "plots.py":
+            assert not own_map.search(py.read_text()), py
+
+
+def test_table_cells_and_headers_have_words_and_math():
+    df = pd.DataFrame({"set": ["light_soft", "benchmark"], "model": ["fixed_hip", "extended"],
+                       "edge_event": ["swing_lift", "stance_force_touchdown"],
+                       "crossing": ["scan_limit", "flip"], "omega_min": [15.456353, 9.0],
+                       "omega_n": [11.0, 14.0]})
+    html = tables.table(df).to_html()
+    body = re.sub(r"<style.*?</style>", "", html, flags=re.S)
+    for ident in ("light_soft", "fixed_hip", "swing_lift", "stance_force_touchdown",
+                  "scan_limit", "ω_n"):
+        assert ident not in body, ident
+    assert r"\(\omega_n\) (rad/s)" in body and "light, soft" in body
+    # one precision for a stride frequency, whatever its size
+    assert ">15.46<" in body and ">9.00<" in body
+
+
+def test_math_text_leaves_written_math_and_words_alone():
+    assert tables.math_text("ω_s,min at ω_n = 11 rad/s") == r"$\omega_{s,\min}$ at $\omega_n$ = 11 rad/s"
+    assert tables.math_text("$\\omega_n$ and l0", html=True) == r"\(\omega_n\) and \(l_0\)"
+    assert tables.math_text("the l0s and xω_n") == "the l0s and xω_n"
+    assert tables.words("C13_0 at scan_limit") == "C13, fresh model 1 at end of the scan"
