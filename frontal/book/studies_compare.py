@@ -4,7 +4,7 @@
 
 Verdicts use ``omega_min``, the lower edge of the lowest stable band on the
 followed branch; :func:`first_band_frame` gives the same table under the
-earlier rule (first band met on the way down), so the chapters can say which
+first-band rule (the first band met on the way down), so the chapters can say which
 verdicts depend on the rule.
 """
 from __future__ import annotations

@@ -11,7 +11,7 @@
 * :func:`edge_kinds`: the count of lower-edge kinds in every cached study.
 * :func:`rule_comparison`: the ledger's verdicts for claims C14-C19 with
   omega_s,min from the lowest stable band (the baseline) and from the first
-  band met on the way down (the earlier rule).
+  band met on the way down (the first-band rule).
 * :func:`swing_pd_rows`: the extended model with its swing-hip PD switched off
   at touchdown (baseline) or kept on through double support.
 """

@@ -428,7 +428,7 @@ BASE_EXT = EXTENDED_OPTIONS["0.3"]
 
 RULES = ("lowest", "first")
 """ω_s,min definitions: lower edge of the lowest stable band (baseline) or of
-the first band met from above (the earlier rule). Every search reports both, so
+the first band met from above (the first-band rule). Every search reports both, so
 the rule is applied to every claim number of every set at no extra cost."""
 
 MISSING_RESIDUAL = 3.0
