@@ -113,3 +113,19 @@ def test_math_text_leaves_written_math_and_words_alone():
     assert tables.math_text("$\\omega_n$ and l0", html=True) == r"\(\omega_n\) and \(l_0\)"
     assert tables.math_text("the l0s and xω_n") == "the l0s and xω_n"
     assert tables.words("C13_0 at scan_limit") == "C13, fresh model 1 at end of the scan"
+
+
+def test_merged_gains_show_one_value_per_gain():
+    """A (model, gain) computed by both gain sweeps takes the active-control chapter's value,
+    and the far sweep fills in the gains only it has."""
+    from frontal.book.studies_why import merged_gains
+
+    near = pd.DataFrame({"model": ["extended", "extended"], "factor": [1.0, 2.0],
+                         "omega_min": [14.0901, 11.63], "found": [True, True]})
+    far = pd.DataFrame({"model": ["fixed_hip", "extended", "extended"], "factor": [0.0, 1.0, 16.0],
+                        "omega_min": [15.46, 14.0897, 11.42], "found": [True, True, True]})
+    g = merged_gains(near, far)
+    assert g.duplicated(["model", "factor"]).sum() == 0
+    ext = g[g.model == "extended"].set_index("factor").omega_min
+    assert ext[1.0] == 14.0901 and ext[2.0] == 11.63 and ext[16.0] == 11.42
+    assert list(g.model)[0] == "fixed_hip"

@@ -409,8 +409,9 @@ def edge_margin_figure(df, model="fixed_ankle", margin="stance_force_touchdown",
         ax.grid(alpha=0.3)
     ax1.legend(fontsize=7)
     what = f"{kind}" + (f" ({event})" if isinstance(event, str) and event else "")
-    fig.suptitle(f"{MODEL_LABELS.get(model, model)}, w = {g.hip_width.iloc[0]:.2f} m: "
-                 f"lower edge {edge:.3f} rad/s, {what}", fontsize=9)
+    shown = float(g.omega_min.iloc[0]) if "omega_min" in g else edge  # ω_s,min as every chapter
+    fig.suptitle(f"{MODEL_LABELS.get(model, model)}, $w$ = {g.hip_width.iloc[0]:.2f} m: "
+                 f"lower edge {shown:.2f} rad/s, {what.replace('_', ' ')}", fontsize=9)
     fig.tight_layout()
     return fig
 

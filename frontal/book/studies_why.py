@@ -246,6 +246,19 @@ def far_gain_study(recompute=False, quick=False, params=BENCHMARK, executor=None
     return _cached("why_gains", p, compute, recompute, quick)
 
 
+def merged_gains(near: pd.DataFrame, far: pd.DataFrame) -> pd.DataFrame:
+    """The gain sweep of the active-control chapter (``near``, from
+    :func:`frontal.book.studies_compare.gain_study`) with the far sweep's (``far``, from
+    :func:`far_gain_study`) other gains added: a (model, factor) both computed takes the
+    active-control chapter's row, so the two chapters show one value for it."""
+    cols = [c for c in far.columns if c in near.columns]
+    both = pd.concat([near[cols], far[cols]], ignore_index=True)
+    both = both.drop_duplicates(["model", "factor"], keep="first")
+    order = {m: i for i, m in enumerate(("fixed_hip", "fixed_ankle", "extended"))}
+    return (both.assign(_m=both.model.map(order)).sort_values(["_m", "factor"], kind="stable")
+            .drop(columns="_m").reset_index(drop=True))
+
+
 def gain_for_change(gains: pd.DataFrame, model: str, change_pct: float) -> float:
     """Smallest K_P multiple at which ω_s,min has changed by ``change_pct`` (%, signed), by
     log-linear interpolation between sweep points (linear in K_P from the passive model to the
