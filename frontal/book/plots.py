@@ -97,17 +97,72 @@ def draw_points(ax, pts, color="k", alpha=1.0, annotate=False):
     return artists
 
 
+def _dimension(ax, a, b, text, offset, fontsize, color="0.25"):
+    """A dimension line from ``a`` to ``b`` shifted by ``offset`` (m), labelled at its middle."""
+    a, b, off = np.asarray(a, float), np.asarray(b, float), np.asarray(offset, float)
+    ax.annotate("", xy=b + off, xytext=a + off,
+                arrowprops=dict(arrowstyle="<->", color=color, lw=1.0, shrinkA=0, shrinkB=0))
+    for q in (a, b):
+        ax.plot([q[0], q[0] + 1.15 * off[0]], [q[1], q[1] + 1.15 * off[1]], "-", color=color, lw=0.5)
+    mid = 0.5 * (a + b) + 1.9 * off
+    ax.text(mid[0], mid[1], text, ha="center", va="center", fontsize=fontsize, color=color)
+
+
+def annotate_geometry(ax, pts, model="fixed_hip", fontsize=12):
+    """Label the drawing as the paper's Fig. 1: leg length $l$, hip width $w$, hip offset
+    $\\rho = w/2$, torso height $d$, torso mass $m$ and the tilt angle ($\\theta_a$ at the
+    stance ankle for the fixed hip, $\\theta_h$ at the stance hip for the fixed ankle)."""
+    from matplotlib.patches import Arc
+
+    foot, hs, hw = (np.asarray(pts[k], float) for k in ("stance_foot", "stance_hip", "swing_hip"))
+    torso = np.asarray(pts["torso"], float)
+    centre = 0.5 * (hs + hw)
+    leg = hs - foot
+    nrm = np.array([-leg[1], leg[0]]) / np.linalg.norm(leg)
+    mid = foot + 0.5 * leg - 0.07 * nrm
+    ax.text(mid[0], mid[1], "$l$", ha="center", va="center", fontsize=fontsize)
+    pel = (hw - hs) / np.linalg.norm(hw - hs)
+    up = np.array([-pel[1], pel[0]])
+    _dimension(ax, hs, hw, "$w$", -0.09 * up, fontsize)
+    _dimension(ax, hs, centre, r"$\rho$", 0.05 * up, fontsize)
+    ax.plot(*centre, "o", color="k", ms=2.5)
+    _dimension(ax, centre, torso, "$d$", 0.06 * pel, fontsize)
+    ax.annotate("$m$", torso, xytext=(-22, -4), textcoords="offset points", fontsize=fontsize)
+    ax.set_ylim(top=max(ax.get_ylim()[1], torso[1] + 0.08))
+    tilt = float(np.degrees(np.arctan2(leg[0], leg[1])))
+    if model == "fixed_ankle":  # pelvis angle from the horizontal, at the stance hip
+        ax.plot([hs[0], hs[0] + 0.28], [hs[1], hs[1]], "--", color="0.4", lw=0.8)
+        ang = float(np.degrees(np.arctan2(pel[1], pel[0])))
+        ax.add_patch(Arc(hs, 0.36, 0.36, theta1=min(0, ang), theta2=max(0, ang), color="C3", lw=1.2))
+        ax.text(hs[0] + 0.3, hs[1] - 0.035 if ang < 0 else hs[1] + 0.035, r"$\theta_h$",
+                fontsize=fontsize, color="C3", va="center")
+    else:  # stance leg from the vertical, at the ankle
+        ax.plot([0, 0], [0, 0.35], "--", color="0.4", lw=0.8)
+        ax.add_patch(Arc(foot, 0.5, 0.5, theta1=90 - max(tilt, 0), theta2=90 - min(tilt, 0),
+                         color="C3", lw=1.2))
+        ax.text(foot[0] + 0.06, foot[1] + 0.3, r"$\theta_a$", fontsize=fontsize, color="C3")
+    return ax
+
+
 def draw_model(ax, params, model="fixed_hip", state=None, omega=20.0, phase=0,
-               annotate=True, color="k"):
+               annotate=True, color="k", tilt=None):
     """Draw ``model`` at a section ``state`` (default: upright at the static length).
 
-    Positions are in the canonical frame (stance foot at the origin), in m.
+    Positions are in the canonical frame (stance foot at the origin), in m. With
+    ``tilt`` (rad) the drawing is tilted by that angle (to show the angle). With
+    ``annotate`` the geometry is labelled as the paper's Fig. 1
+    (:func:`annotate_geometry`).
     """
     m = get_model(model)
     p = pack(params, omega)
     y = m.initial_state(params, omega, p) if state is None else np.asarray(state, float)
+    if tilt is not None:
+        y = np.array(y, float)
+        y[1] = tilt
     pts = m.points(y, phase, p)
-    draw_points(ax, pts, color=color, annotate=annotate)
+    draw_points(ax, pts, color=color, annotate=False)
+    if annotate:
+        annotate_geometry(ax, pts, m.name)
     ax.axhline(0, color="0.5", lw=1)
     ax.set_aspect("equal")
     ax.set_xlabel("lateral position x (m)")
