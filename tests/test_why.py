@@ -240,3 +240,35 @@ def test_c18_clause_says_whether_the_verdict_depends_on_the_tolerance():
     changed = _c18_tolerance_clause(tol)
     assert "the verdict changes (partly at 1e-9, not at 1e-10, not at 1e-12)" in changed
     assert _c18_tolerance_clause(None) == "" and _c18_tolerance_clause(tol.iloc[:1]) == ""
+
+
+def test_a_stated_sentence_stops_when_its_comparison_fails():
+    """The chapter's own why sentences carry the comparisons they state; one that the data
+    no longer support raises instead of reaching the ledger."""
+    s = W.stated("the threshold 0.42 m is above 0.36 m", threshold_above=0.42 > 0.36)
+    assert str(s).startswith("the threshold") and s.checks == {"threshold_above": True}
+    with pytest.raises(ValueError, match="threshold_above"):
+        W.stated("the threshold 0.30 m is above 0.36 m", threshold_above=0.30 > 0.36)
+    with pytest.raises(TypeError):
+        W.stated("a sentence that states nothing")
+
+
+def test_stated_sentence_is_the_why_and_generated_text_its_evidence(tmp_path):
+    led = claims.ledger(directory=tmp_path)
+    led["verdict"] = ["not"] * len(led)
+    texts = {"C4": ("generated: threshold 0.424 m; pairs ...", "width")}
+    said = {"C4": W.stated("Our threshold lies above the narrow pair.", above=True)}
+    rows = {r["id"]: r for r in W.why_rows(led, texts, said)}
+    assert rows["C4"]["why"] == "Our threshold lies above the narrow pair."
+    assert rows["C4"]["evidence"].startswith("generated") and "above: holds" in rows["C4"]["checks"]
+    assert rows["C5"]["evidence"] == ""  # no sentence of its own: the generated one is the why
+
+
+def test_recorded_why_sentences_still_hold():
+    """Every sentence the chapter wrote for the ledger was recorded with the comparisons it
+    states, and all of them held for the data it was generated from."""
+    w = claims.load_why()
+    own = w[w.evidence.astype(str) != ""]
+    for r in own.itertuples():
+        assert r.checks, f"{r.id}: a written why sentence without its comparisons"
+        assert "fails" not in r.checks, f"{r.id}: {r.checks}"

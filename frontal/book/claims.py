@@ -262,7 +262,7 @@ def ledger(quick: bool = False, directory=None) -> pd.DataFrame:
 # ---------------------------------------------------------------------------
 # the "why" column: a generated mechanism for each "not" / "partly" verdict
 # ---------------------------------------------------------------------------
-WHY_COLUMNS = ["id", "verdict", "why", "section", "chapter"]
+WHY_COLUMNS = ["id", "verdict", "why", "section", "evidence", "checks", "chapter"]
 WHY_CHAPTER = "15_disagreements"
 """The chapter whose sections show the mechanisms with numbers."""
 
@@ -279,19 +279,29 @@ def _why_path(quick=False, directory=None):
 def load_why(quick=False, directory=None) -> pd.DataFrame:
     """The recorded "why" rows (possibly empty)."""
     try:
-        return pd.read_csv(_why_path(quick, directory), dtype=str, keep_default_na=False)
+        w = pd.read_csv(_why_path(quick, directory), dtype=str, keep_default_na=False)
     except FileNotFoundError:
         return pd.DataFrame(columns=WHY_COLUMNS)
+    for c in WHY_COLUMNS:  # tables written before the evidence column have none
+        if c not in w:
+            w[c] = ""
+    return w[WHY_COLUMNS]
 
 
 def record_why(rows, quick: bool = False, directory=None, chapter: str = WHY_CHAPTER) -> pd.DataFrame:
-    """Write the "why" table (one row per claim id: ``id``, ``verdict``, ``why``, ``section``).
+    """Write the "why" table (one row per claim id: ``id``, ``verdict``, ``why``, ``section``,
+    and optionally ``evidence``, the generated text behind a sentence the chapter wrote, and
+    ``checks``, the comparisons that sentence states).
 
     The table is generated whole from the current ledger, so it replaces the
     previous one. ``verdict`` is the verdict the sentence explains; ``section``
     is the label of the section of ``chapter`` that shows the numbers.
     """
-    new = pd.DataFrame(list(rows), columns=[c for c in WHY_COLUMNS if c != "chapter"])
+    new = pd.DataFrame(list(rows))
+    for c in WHY_COLUMNS:
+        if c not in new and c != "chapter":
+            new[c] = ""
+    new = new[[c for c in WHY_COLUMNS if c != "chapter"]].fillna("")
     bad = set(new["id"]) - set(CLAIM_IDS)
     if bad:
         raise ValueError(f"unknown claim id(s) {sorted(bad)}")
@@ -339,8 +349,10 @@ def _join_why(df: pd.DataFrame, quick, directory) -> pd.DataFrame:
     w = w[w.current] if len(w) else w
     why = dict(zip(w.id, w.why)) if len(w) else {}
     link = dict(zip(w.id, w.link)) if len(w) else {}
+    ev = dict(zip(w.id, w.evidence)) if len(w) else {}
     df["why"] = [why.get(i, "") for i in df["id"]]
     df["why_link"] = [link.get(i, "") for i in df["id"]]
+    df["why_evidence"] = [ev.get(i, "") for i in df["id"]]
     return df
 
 
@@ -388,6 +400,8 @@ def compact(df: pd.DataFrame | None = None, quick: bool = False, directory=None)
     """
     import html
 
+    from .tables import math_text, words
+
     led = ledger(quick, directory) if df is None else df
     e = html.escape
     titles = chapter_titles()
@@ -395,8 +409,13 @@ def compact(df: pd.DataFrame | None = None, quick: bool = False, directory=None)
     for r in led.itertuples():
         ch = r.chapter or TESTED_IN.get(r.id, "")
         w, wl = getattr(r, "why", ""), getattr(r, "why_link", "")
+        ev = getattr(r, "why_evidence", "") or ""
         why = e(w or "")  # the whole sentence, in the dropdown
-        why_cell = e(short_text(w, 90)) if w else ""  # its first clause, in the table
+        # the chapter's own sentence is short and shown whole; a generated one by its
+        # first clause, cut at a word
+        why_cell = (e(w) if ev else e(short_text(w, 90))) if w else ""
+        why, why_cell = (math_text(words(t), html=True) for t in (why, why_cell))
+        ev = words(ev)
         if w and wl:
             why_cell += f' <a href="{e(wl)}">(evidence)</a>'
             why += f' <a href="{e(wl)}">(evidence)</a>'
@@ -408,14 +427,15 @@ def compact(df: pd.DataFrame | None = None, quick: bool = False, directory=None)
                    f"<p><b>Ours.</b> {e(r.ours)}</p>"
                    f"<p><b>Difference.</b> {e(r.difference)}</p>"
                    f"<p><b>Criterion.</b> {e(r.criterion or '—')}</p>"
-                   + (f"<p><b>Why.</b> {why}</p>" if why else "") + "</details>")
+                   + (f"<p><b>Why.</b> {why}</p>" if why else "")
+                   + (f"<p><b>Evidence.</b> {e(ev)}</p>" if ev else "") + "</details>")
         rows.append(f'<tr><td><a href="claims_list.html#{r.id.lower()}">{r.id}</a></td>'
                     f"<td>{badge(r.verdict)}</td><td>{details}</td><td>{e(r.paper)}</td>"
                     f"<td>{e(short_text(r.ours))}</td><td>{link}</td><td>{why_cell}</td></tr>")
     head = ("<thead><tr><th>id</th><th>verdict</th><th>claim (click for the full text and "
             "the criterion)</th><th>paper</th><th>ours</th><th>tested in</th>"
             "<th>why (the mechanism; the full sentence in the dropdown)</th></tr></thead>")
-    return ('<table class="ledger table" style="font-size:0.85em">' + head + "<tbody>"
+    return ('<table class="ledger table tex2jax_process" style="font-size:0.85em">' + head + "<tbody>"
             + "".join(rows) + "</tbody></table>")
 
 

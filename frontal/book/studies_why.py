@@ -1232,24 +1232,62 @@ def why_mass(df: pd.DataFrame) -> str:
             "along a curve, ω_s,min jumps instead of bending.")
 
 
-def why_rows(ledger: pd.DataFrame, texts: dict) -> list:
-    """One row per claim whose verdict is "not" or "partly": id, verdict, why, section.
+class Statement(str):
+    """A why sentence written in the chapter, with the comparisons it states
+    (``checks``: name -> whether it holds for the data)."""
 
-    ``texts`` maps a claim id to ``(sentence, section key)``; a claim without
-    one gets a sentence saying so (never silently dropped).
+    checks: dict
+
+    def __new__(cls, text, checks):
+        obj = super().__new__(cls, text)
+        obj.checks = dict(checks)
+        return obj
+
+    def checks_text(self) -> str:
+        return "; ".join(f"{k}: {'holds' if v else 'fails'}" for k, v in self.checks.items())
+
+
+def stated(text: str, **checks) -> Statement:
+    """A sentence the chapter writes for the ledger's why column, with every direction or
+    comparison it states as a keyword (``C4_threshold_above_pair=thr11 > 0.36``).
+
+    Raises ``ValueError`` naming each stated comparison that no longer holds for the
+    data, so that the chapter stops rather than show a sentence its numbers contradict.
     """
+    if not checks:
+        raise TypeError("stated() needs at least one comparison the sentence states")
+    bad = [k for k, v in checks.items() if not bool(v)]
+    if bad:
+        raise ValueError(f"the sentence no longer holds for the data ({', '.join(bad)}): {text}")
+    return Statement(text, {k: bool(v) for k, v in checks.items()})
+
+
+def why_rows(ledger: pd.DataFrame, texts: dict, said: dict | None = None) -> list:
+    """One row per claim whose verdict is "not" or "partly": id, verdict, why, section,
+    evidence, checks.
+
+    ``texts`` maps a claim id to ``(generated sentence, section key)``; ``said`` maps a
+    claim id to the chapter's own sentence (a :func:`stated`). Where the chapter wrote
+    one, it is the ``why`` and the generated text is the ``evidence``; otherwise the
+    generated text is the ``why``. A claim without either gets a sentence saying so
+    (never silently dropped).
+    """
+    said = said or {}
     rows = []
     for r in ledger.itertuples():
         if r.verdict not in ("not", "partly"):
             continue
         sent, sec = texts.get(r.id, ("No mechanism has been computed for this verdict yet.",
                                      "inverse"))
-        rows.append({"id": r.id, "verdict": r.verdict, "why": sent,
-                     "section": SECTIONS.get(sec, sec)})
+        own = said.get(r.id)
+        rows.append({"id": r.id, "verdict": r.verdict, "why": str(own) if own else sent,
+                     "section": SECTIONS.get(sec, sec), "evidence": sent if own else "",
+                     "checks": own.checks_text() if isinstance(own, Statement) else ""})
     return rows
 
 
 __all__ = ["edge_kind", "kinds_text", "gravity_torque", "torque_balance", "far_gain_study",
            "gain_for_change", "eq5_decomposition", "width_pairs_by_threshold", "rise_at_ratio",
            "inverse_study", "inverse_summary", "threshold_by_convention", "residual", "why_rows",
+           "stated", "merged_gains",
            "FEATURES", "CONVENTION_LEVELS", "SECTIONS", "CHAPTER"]
