@@ -95,3 +95,10 @@ def test_rerun_box_lists_every_parameter_and_its_tables(tmp_path):
 
     with pytest.raises(ValueError, match="mode"):
         rerun.record_run_time("x", "fast", 1.0, path=times)
+
+
+def test_short_text_never_ends_on_a_number_without_its_unit():
+    s = claims.short_text("fixed hip vs fixed ankle threshold (l0 = 0.9 m): ω_n 8: 0.529 vs 0.247 m, "
+                          "ω_n 11: 0.424 vs 0.184 m", limit=60)
+    assert s.endswith("…")
+    assert not re.search(r"\d …$", s), s

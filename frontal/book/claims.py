@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import io
 import math
+import re
 
 import numpy as np
 import pandas as pd
@@ -386,6 +387,9 @@ def short_text(text: str, limit: int = 70) -> str:
     if len(t) <= limit:
         return t
     cut = t[:limit].rsplit(" ", 1)[0].rstrip(",:;(")
+    # never end on a number whose unit or partner was cut off ("0.424 vs …", "15.46 …")
+    while re.search(r"[\d.%]$", cut) and " " in cut:
+        cut = cut.rsplit(" ", 1)[0].rstrip(",:;(=≈–→")
     return cut + " …"
 
 
