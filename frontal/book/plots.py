@@ -399,7 +399,7 @@ def at_a_glance(branches, ledger, params, path=None):
         if len(om) and np.isfinite(om.iloc[0]):
             a.plot([], [], "--", color=MODEL_COLORS[m], lw=0.8,
                    label=rf"ours, {MODEL_LABELS[m]}: $\omega_{{s,\min}}$ = {om.iloc[0]:.2f} rad/s")
-    a.legend(fontsize=7, loc="center right")
+    legend_below(a, ncol=1, fontsize=7)
     lo, hi = a.get_ylim()
     a.set_ylim(max(lo, 0.0), min(hi, 1.6))
     a.set_title(f"(a) stability against stride frequency: m = {params.mass:g} kg, "
