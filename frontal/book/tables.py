@@ -158,7 +158,12 @@ def header(name) -> str:
         parts = [header(n) if i == 0 else _label(n) for i, n in enumerate(name)
                  if str(n) != ""]
         return ", ".join(parts)
-    return HEADERS.get(str(name), words(str(name)).replace("_", " "))
+    name = str(name)
+    if name in HEADERS:
+        return HEADERS[name]
+    name = words(name)
+    # an identifier becomes words; a header already written for people keeps its symbols
+    return name.replace("_", " ") if name.isascii() and name.isidentifier() else name
 
 
 def _label(v) -> str:
