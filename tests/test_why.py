@@ -272,3 +272,8 @@ def test_recorded_why_sentences_still_hold():
     for r in own.itertuples():
         assert r.checks, f"{r.id}: a written why sentence without its comparisons"
         assert "fails" not in r.checks, f"{r.id}: {r.checks}"
+
+
+def test_a_quick_run_drops_a_sentence_its_grid_does_not_bear_out():
+    assert W.stated("above", strict=False, above=False) is None
+    assert str(W.stated("above", strict=False, above=True)) == "above"

@@ -1247,17 +1247,21 @@ class Statement(str):
         return "; ".join(f"{k}: {'holds' if v else 'fails'}" for k, v in self.checks.items())
 
 
-def stated(text: str, **checks) -> Statement:
+def stated(text: str, strict: bool = True, **checks) -> Statement | None:
     """A sentence the chapter writes for the ledger's why column, with every direction or
-    comparison it states as a keyword (``C4_threshold_above_pair=thr11 > 0.36``).
+    comparison it states as a keyword (``threshold_above_pair=thr11 > 0.36``).
 
     Raises ``ValueError`` naming each stated comparison that no longer holds for the
     data, so that the chapter stops rather than show a sentence its numbers contradict.
+    With ``strict=False`` (the coarse grids of a quick run) such a sentence is dropped
+    instead (``None``), and the generated account stands in for it.
     """
     if not checks:
         raise TypeError("stated() needs at least one comparison the sentence states")
     bad = [k for k, v in checks.items() if not bool(v)]
     if bad:
+        if not strict:
+            return None
         raise ValueError(f"the sentence no longer holds for the data ({', '.join(bad)}): {text}")
     return Statement(text, {k: bool(v) for k, v in checks.items()})
 
