@@ -407,7 +407,10 @@ def compact(df: pd.DataFrame | None = None, quick: bool = False, directory=None)
     from .tables import math_text, words
 
     led = ledger(quick, directory) if df is None else df
-    e = html.escape
+
+    def e(text):  # escaped, symbols typeset, identifiers in words
+        return math_text(words(html.escape(str(text))), html=True)
+
     titles = chapter_titles()
     rows = []
     for r in led.itertuples():
@@ -418,11 +421,8 @@ def compact(df: pd.DataFrame | None = None, quick: bool = False, directory=None)
         # the chapter's own sentence is short and shown whole; a generated one by its
         # first clause, cut at a word
         why_cell = (e(w) if ev else e(short_text(w, 90))) if w else ""
-        why, why_cell = (math_text(words(t), html=True) for t in (why, why_cell))
-        ev = words(ev)
         if w and wl:
-            why_cell += f' <a href="{e(wl)}">(evidence)</a>'
-            why += f' <a href="{e(wl)}">(evidence)</a>'
+XX
 
         link = (f'<a href="{ch}.html#{anchor(r.id)}">{e(titles.get(ch, ch))}</a>'
                 if ch else "")
