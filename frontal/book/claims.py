@@ -422,7 +422,8 @@ def compact(df: pd.DataFrame | None = None, quick: bool = False, directory=None)
         # first clause, cut at a word
         why_cell = (e(w) if ev else e(short_text(w, 90))) if w else ""
         if w and wl:
-XX
+            why_cell += f' <a href="{html.escape(wl)}">(evidence)</a>'
+            why += f' <a href="{html.escape(wl)}">(evidence)</a>'
 
         link = (f'<a href="{ch}.html#{anchor(r.id)}">{e(titles.get(ch, ch))}</a>'
                 if ch else "")
