@@ -64,10 +64,11 @@ def test_table_rounds_flattens_and_names_units():
                        "omega_min": [15.456353, float("nan")]})
     piv = df.pivot_table(index="mass", columns="model", values="omega_min")
     out = tables.flat(piv)
-    assert list(out.columns)[0] == "m (kg)"  # the index became a column with its unit
+    assert list(out.columns)[0] == "mass $m$ (kg)"  # the index became a column with its unit
     html = tables.table(df, digits=4).to_html()
     assert "15.46" in html and "15.456353" not in html and "—" in html
-    assert "ω_s,min (rad/s)" in html and "fixed hip" in html
+    assert r"\(\omega_{s,\min}\) (rad/s)" in html and "fixed hip" in html
+    assert 'class="tex2jax_process"' in html  # the page typesets the math in it
 
 
 def test_rerun_box_lists_every_parameter_and_its_tables(tmp_path):
@@ -115,3 +116,10 @@ def test_rerun_command_fits_a_phone_and_is_the_only_instruction():
         box = rerun.rerun_box(chapter, [])
         assert "reproduce --chapter" not in box
         assert "<rerun-a-chapter>" in box  # the box links the page that says more
+
+
+def test_short_text_never_ends_on_a_number_without_its_unit():
+    s = claims.short_text("fixed hip vs fixed ankle threshold (l0 = 0.9 m): ω_n 8: 0.529 vs 0.247 m, "
+                          "ω_n 11: 0.424 vs 0.184 m", limit=60)
+    assert s.endswith("…")
+    assert not re.search(r"\d …$", s), s

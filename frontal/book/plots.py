@@ -12,8 +12,56 @@ from ..dynamics.layout import pack
 from ..dynamics.models import get_model
 
 MODEL_LABELS = {"fixed_hip": "fixed hip", "fixed_ankle": "fixed ankle", "extended": "extended"}
-MODEL_COLORS = {"fixed_hip": "C0", "fixed_ankle": "C1", "extended": "C2"}
+MODEL_COLORS = {"fixed_hip": "#1f77b4", "fixed_ankle": "#e6750a", "extended": "#7b3f9e"}
+"""The book's one colour per model (blue, orange, purple); every figure takes its model
+colours from here."""
+PAPER_COLOR = "#2ca02c"
+"""Colour of the paper's predictions (eq. 5, eq. 3) in every figure."""
 OMEGA_LABEL = r"$\omega_{s,\min}$ (rad/s)"
+FIGURE_DPI = 2
+"""Figures are rendered at this multiple of their display resolution (2: "retina")."""
+
+
+def model_color(model: str) -> str:
+    """The colour of ``model`` (``fixed_hip``, ``fixed_ankle`` or ``extended``)."""
+    try:
+        return MODEL_COLORS[model]
+    except KeyError:
+        raise ValueError(f"model must be one of {sorted(MODEL_COLORS)}, got {model!r}") from None
+
+
+def book_style() -> None:
+    """Matplotlib settings of the book's figures: PNGs at twice the display resolution,
+    legends on a near-opaque white box, no font below 7 pt. Call once per chapter."""
+    import matplotlib as mpl
+
+    mpl.rcParams.update({"legend.framealpha": 0.9, "legend.fontsize": 8,
+                         "savefig.dpi": 2 * 100, "figure.dpi": 100})
+    try:
+        from matplotlib_inline.backend_inline import set_matplotlib_formats
+
+        set_matplotlib_formats("retina")
+    except ImportError:  # not in a notebook kernel
+        pass
+
+
+def shades(model: str, n: int) -> list:
+    """``n`` shades of ``model``'s colour, dark to light, for several curves of one model."""
+    from matplotlib.colors import to_rgb
+
+    base = np.array(to_rgb(model_color(model)))
+    ts = np.linspace(-0.45, 0.45, n) if n > 1 else np.zeros(1)
+    return [tuple(base * (1 + t)) if t < 0 else tuple(base + (1 - base) * t) for t in ts]
+
+
+CURVE_MARKERS = ("o", "s", "^", "D", "v", "P")
+"""Markers that tell apart the curves of one model (drawn in its shades)."""
+
+
+def legend_below(ax, ncol=2, **kw):
+    """A legend under the axes, so that it never covers data."""
+    return ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=ncol,
+                     frameon=False, **kw)
 
 
 def _segments(pts):
@@ -49,17 +97,72 @@ def draw_points(ax, pts, color="k", alpha=1.0, annotate=False):
     return artists
 
 
+def _dimension(ax, a, b, text, offset, fontsize, color="0.25"):
+    """A dimension line from ``a`` to ``b`` shifted by ``offset`` (m), labelled at its middle."""
+    a, b, off = np.asarray(a, float), np.asarray(b, float), np.asarray(offset, float)
+    ax.annotate("", xy=b + off, xytext=a + off,
+                arrowprops=dict(arrowstyle="<->", color=color, lw=1.0, shrinkA=0, shrinkB=0))
+    for q in (a, b):
+        ax.plot([q[0], q[0] + 1.15 * off[0]], [q[1], q[1] + 1.15 * off[1]], "-", color=color, lw=0.5)
+    mid = 0.5 * (a + b) + 1.9 * off
+    ax.text(mid[0], mid[1], text, ha="center", va="center", fontsize=fontsize, color=color)
+
+
+def annotate_geometry(ax, pts, model="fixed_hip", fontsize=12):
+    """Label the drawing as the paper's Fig. 1: leg length $l$, hip width $w$, hip offset
+    $\\rho = w/2$, torso height $d$, torso mass $m$ and the tilt angle ($\\theta_a$ at the
+    stance ankle for the fixed hip, $\\theta_h$ at the stance hip for the fixed ankle)."""
+    from matplotlib.patches import Arc
+
+    foot, hs, hw = (np.asarray(pts[k], float) for k in ("stance_foot", "stance_hip", "swing_hip"))
+    torso = np.asarray(pts["torso"], float)
+    centre = 0.5 * (hs + hw)
+    leg = hs - foot
+    nrm = np.array([-leg[1], leg[0]]) / np.linalg.norm(leg)
+    mid = foot + 0.5 * leg - 0.07 * nrm
+    ax.text(mid[0], mid[1], "$l$", ha="center", va="center", fontsize=fontsize)
+    pel = (hw - hs) / np.linalg.norm(hw - hs)
+    up = np.array([-pel[1], pel[0]])
+    _dimension(ax, hs, hw, "$w$", -0.09 * up, fontsize)
+    _dimension(ax, hs, centre, r"$\rho$", 0.05 * up, fontsize)
+    ax.plot(*centre, "o", color="k", ms=2.5)
+    _dimension(ax, centre, torso, "$d$", 0.06 * pel, fontsize)
+    ax.annotate("$m$", torso, xytext=(-22, -4), textcoords="offset points", fontsize=fontsize)
+    ax.set_ylim(top=max(ax.get_ylim()[1], torso[1] + 0.08))
+    tilt = float(np.degrees(np.arctan2(leg[0], leg[1])))
+    if model == "fixed_ankle":  # pelvis angle from the horizontal, at the stance hip
+        ax.plot([hs[0], hs[0] + 0.28], [hs[1], hs[1]], "--", color="0.4", lw=0.8)
+        ang = float(np.degrees(np.arctan2(pel[1], pel[0])))
+        ax.add_patch(Arc(hs, 0.36, 0.36, theta1=min(0, ang), theta2=max(0, ang), color="C3", lw=1.2))
+        ax.text(hs[0] + 0.3, hs[1] - 0.035 if ang < 0 else hs[1] + 0.035, r"$\theta_h$",
+                fontsize=fontsize, color="C3", va="center")
+    else:  # stance leg from the vertical, at the ankle
+        ax.plot([0, 0], [0, 0.35], "--", color="0.4", lw=0.8)
+        ax.add_patch(Arc(foot, 0.5, 0.5, theta1=90 - max(tilt, 0), theta2=90 - min(tilt, 0),
+                         color="C3", lw=1.2))
+        ax.text(foot[0] + 0.06, foot[1] + 0.3, r"$\theta_a$", fontsize=fontsize, color="C3")
+    return ax
+
+
 def draw_model(ax, params, model="fixed_hip", state=None, omega=20.0, phase=0,
-               annotate=True, color="k"):
+               annotate=True, color="k", tilt=None):
     """Draw ``model`` at a section ``state`` (default: upright at the static length).
 
-    Positions are in the canonical frame (stance foot at the origin), in m.
+    Positions are in the canonical frame (stance foot at the origin), in m. With
+    ``tilt`` (rad) the drawing is tilted by that angle (to show the angle). With
+    ``annotate`` the geometry is labelled as the paper's Fig. 1
+    (:func:`annotate_geometry`).
     """
     m = get_model(model)
     p = pack(params, omega)
     y = m.initial_state(params, omega, p) if state is None else np.asarray(state, float)
+    if tilt is not None:
+        y = np.array(y, float)
+        y[1] = tilt
     pts = m.points(y, phase, p)
-    draw_points(ax, pts, color=color, annotate=annotate)
+    draw_points(ax, pts, color=color, annotate=False)
+    if annotate:
+        annotate_geometry(ax, pts, m.name)
     ax.axhline(0, color="0.5", lw=1)
     ax.set_aspect("equal")
     ax.set_xlabel("lateral position x (m)")
@@ -101,23 +204,37 @@ def sweep_plot(ax, df, x, xlabel, by="curve", y="omega_min", xscale=1.0, predict
     event margin reaches zero, a fall or a fold), not by a multiplier leaving
     the unit circle.
     """
+    from .tables import label as _words
+
     any_lost = False
     bases = []
     for label, g in df.groupby(by, sort=False):
-        # "<curve>, w = ... m" variants share their curve's colour, dashed
         base, _, variant = str(label).partition(", w = ")
         if base not in bases:
             bases.append(base)
+    models = list(dict.fromkeys(df.model)) if "model" in df else []
+    one = models[0] if len(models) == 1 and models[0] in MODEL_COLORS else None
+    tones = shades(one, len(bases)) if one else None
+    for label, g in df.groupby(by, sort=False):
+        # "<curve>, w = ... m" variants share their curve's colour, dashed; the curves of
+        # one model are shades of its colour, told apart by their markers
+        base, _, variant = str(label).partition(", w = ")
         i = bases.index(base)
+        if by == "model" and label in MODEL_COLORS:
+            col, mk = model_color(label), marker
+        elif tones is not None:
+            col, mk = tones[i], CURVE_MARKERS[i % len(CURVE_MARKERS)]
+        else:
+            col, mk = f"C{i}", marker
         g = g.sort_values(x)
-        ax.plot(g[x] * xscale, g[y], marker + ("--" if variant else "-"), ms=4, color=f"C{i}",
-                label=str(label))
+        ax.plot(g[x] * xscale, g[y], mk + ("--" if variant else "-"), ms=4, color=col,
+                label=_words(MODEL_LABELS.get(label, str(label))))
         if "crossing" in g:
             lost = g[g.crossing.isin(NON_MULTIPLIER_EDGES)]
-            ax.plot(lost[x] * xscale, lost[y], marker, ms=6, mfc="white", color=f"C{i}")
+            ax.plot(lost[x] * xscale, lost[y], mk, ms=6, mfc="white", color=col)
             any_lost = any_lost or len(lost) > 0
         if prediction and not variant:
-            ax.plot(g[x] * xscale, g["omega_pred"], ":", color=f"C{i}", lw=1)
+            ax.plot(g[x] * xscale, g["omega_pred"], ":", color=col, lw=1)
     if prediction:
         ax.plot([], [], "k:", lw=1, label=r"paper eq. 5: $\omega_n+\omega_p$")
     if any_lost:
@@ -126,7 +243,7 @@ def sweep_plot(ax, df, x, xlabel, by="curve", y="omega_min", xscale=1.0, predict
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=6)
+    legend_below(ax, ncol=2, fontsize=7)
     return ax
 
 
@@ -298,13 +415,13 @@ def at_a_glance(branches, ledger, params, path=None):
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.8), gridspec_kw={"width_ratios": [1.5, 1]})
     multiplier_plot(a, branches)
     pred = float(eq5(params))
-    a.axvline(pred, color="g", ls=":", lw=1.5, label=rf"paper eq. 5: $\omega_n+\omega_p$ = {pred:.2f} rad/s")
+    a.axvline(pred, color=PAPER_COLOR, ls=":", lw=1.5, label=rf"paper eq. 5: $\omega_n+\omega_p$ = {pred:.2f} rad/s")
     for m in ("fixed_hip", "fixed_ankle"):
         om = branches[branches.model == m].omega_min
         if len(om) and np.isfinite(om.iloc[0]):
             a.plot([], [], "--", color=MODEL_COLORS[m], lw=0.8,
                    label=rf"ours, {MODEL_LABELS[m]}: $\omega_{{s,\min}}$ = {om.iloc[0]:.2f} rad/s")
-    a.legend(fontsize=7, loc="center right")
+    legend_below(a, ncol=1, fontsize=7)
     lo, hi = a.get_ylim()
     a.set_ylim(max(lo, 0.0), min(hi, 1.6))
     a.set_title(f"(a) stability against stride frequency: m = {params.mass:g} kg, "
@@ -316,7 +433,7 @@ def at_a_glance(branches, ledger, params, path=None):
         from pathlib import Path
 
         Path(path).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=110, metadata={"Software": None})
+        fig.savefig(path, dpi=220, metadata={"Software": None})
     return fig
 
 
@@ -349,7 +466,7 @@ def edge_margin_figure(df, model="fixed_ankle", margin="stance_force_touchdown",
     g = g[g.omega <= edge + window]
     fig = fig or plt.figure(figsize=(8, 3.4))
     ax1, ax2 = fig.subplots(1, 2, sharex=True)
-    c = MODEL_COLORS.get(model, "C0")
+    c = model_color(model)
     st_ = g.stable.astype(bool).to_numpy()
     mu = g.max_multiplier.to_numpy()
     ax1.plot(g.omega, np.where(st_, mu, np.nan), "-", color=c, label="stable")
@@ -369,8 +486,9 @@ def edge_margin_figure(df, model="fixed_ankle", margin="stance_force_touchdown",
         ax.grid(alpha=0.3)
     ax1.legend(fontsize=7)
     what = f"{kind}" + (f" ({event})" if isinstance(event, str) and event else "")
-    fig.suptitle(f"{MODEL_LABELS.get(model, model)}, w = {g.hip_width.iloc[0]:.2f} m: "
-                 f"lower edge {edge:.3f} rad/s, {what}", fontsize=9)
+    shown = float(g.omega_min.iloc[0]) if "omega_min" in g else edge  # ω_s,min as every chapter
+    fig.suptitle(f"{MODEL_LABELS.get(model, model)}, $w$ = {g.hip_width.iloc[0]:.2f} m: "
+                 f"lower edge {shown:.2f} rad/s, {what.replace('_', ' ')}", fontsize=9)
     fig.tight_layout()
     return fig
 
@@ -384,7 +502,7 @@ def band_figure(df, case, ax=None):
 
     g = df[df.case == case].sort_values("omega")
     ax = ax or plt.gca()
-    c = MODEL_COLORS.get(g.model.iloc[0], "C0")
+    c = model_color(g.model.iloc[0])
     st_ = g.stable.astype(bool).to_numpy()
     mu = g.max_multiplier.to_numpy()
     om = g.omega.to_numpy()
@@ -489,7 +607,8 @@ def sampling_figure(df, cases=None, fig=None):
         ax.axhline(1.0, color="k", lw=0.8)
         ax.set_yscale("log")
         ax.set_xlabel(r"stride frequency $\omega_s$ (rad/s)")
-        ax.set_title(f"({'abcdef'[k]}) {model.replace('_', ' ')}, {case}", fontsize=9, loc="left")
+        ax.set_title(f"({'abcdef'[k]}) {MODEL_LABELS.get(model, model)}, {case}", fontsize=9,
+                     loc="left")
         ax.grid(alpha=0.3)
     from matplotlib.ticker import MaxNLocator
 
@@ -533,7 +652,8 @@ def c18_tolerance_figure(df, summary, fig=None):
     ax.grid(alpha=0.3)
     s = summary.sort_values("rtol")
     bx.axhspan(10, 20, color="0.85", label="the paper's claim (10–20 %)")
-    bx.plot(s.rtol, s.median_pct, "o-", color="C2", label="ours: median over the sets")
+    bx.plot(s.rtol, s.median_pct, "o-", color=MODEL_COLORS["extended"],
+            label="ours: median over the sets")
     bx.axhline(0, color="k", lw=0.8)
     bx.set_xscale("log")
     bx.set_xlabel("integrator rtol (atol = rtol / 100)")
@@ -545,3 +665,69 @@ def c18_tolerance_figure(df, summary, fig=None):
         a.invert_xaxis()
     fig.tight_layout()
     return fig
+
+
+def model_bars(ax, values, first=None, prediction=None, models=("fixed_hip", "fixed_ankle", "extended")):
+    """Grouped bars of one quantity per parameter set (rows) and model (columns).
+
+    ``values``: a frame indexed by set with one column per model (omega_s,min in rad/s);
+    ``first``: the same for the first band met from above (black ticks); ``prediction``:
+    one value per set (the paper's eq. 5, stars).
+    """
+    xs = np.arange(len(values))
+    present = [m for m in models if m in values]
+    wdt = 0.8 / max(len(present), 1)
+    for i, m in enumerate(present):
+        off = (i - (len(present) - 1) / 2) * wdt
+        ax.bar(xs + off, values[m], wdt * 0.92, color=model_color(m), label=MODEL_LABELS[m])
+        if first is not None and m in first:
+            ax.plot(xs + off, first.loc[values.index, m], "k_", ms=12)
+    if first is not None:
+        ax.plot([], [], "k_", ms=12, label="first band met from above")
+    if prediction is not None:
+        ax.plot(xs, prediction, "*", color=PAPER_COLOR, mec="k", mew=0.5, ms=11,
+                label=r"paper eq. 5: $\omega_n+\omega_p$")
+    ax.set_xticks(xs, [str(v) for v in values.index])
+    ax.set_ylabel(OMEGA_LABEL)
+    ax.grid(alpha=0.3, axis="y")
+    return ax
+
+
+def passive_active_bars(ax, both):
+    """omega_s,min without (pale) and with (solid) the stance PD, per set and model.
+
+    ``both``: rows of :func:`frontal.book.studies_extended.active_vs_passive` (columns
+    set, model, passive, active).
+    """
+    from matplotlib.patches import Patch
+
+    xs = np.arange(len(both))
+    cols = [model_color(m) for m in both.model]
+    ax.bar(xs - 0.2, both.passive, 0.4, color=cols, alpha=0.4)
+    ax.bar(xs + 0.2, both.active, 0.4, color=cols)
+    ax.set_xticks(xs, [f"{s}\n{MODEL_LABELS.get(m, m)}" for s, m in zip(both.set, both.model)],
+                  fontsize=7, rotation=90)
+    ax.set_ylabel(OMEGA_LABEL)
+    handles = [Patch(color=model_color(m), label=MODEL_LABELS[m])
+               for m in dict.fromkeys(both.model)]
+    handles += [Patch(color="0.6", alpha=0.4, label="passive (pale)"),
+                Patch(color="0.3", label="stance PD (solid)")]
+    ax.grid(alpha=0.3, axis="y")
+    return handles
+
+
+def gain_plot(ax, gains):
+    """omega_s,min against the stance gain (relative to the paper's), one line per model;
+    a cross at the bottom where no stable cycle is found. ``gains``: rows of
+    :func:`frontal.book.studies_compare.gain_study` (model, factor, omega_min, found)."""
+    for m in [m for m in MODEL_COLORS if m in set(gains.model)]:
+        g = gains[gains.model == m].sort_values("factor")
+        ax.plot(g.factor, g.omega_min, "o-", color=model_color(m), label=MODEL_LABELS[m])
+    lost = gains[~gains.found.astype(bool)]
+    lo = ax.get_ylim()[0]
+    ax.plot(lost.factor, [lo] * len(lost), "x", color="k", label="no stable cycle")
+    ax.set_xscale("log", base=2)
+    ax.set_xlabel(r"stance gain $K_P$ / paper's $K_P$ (−)")
+    ax.set_ylabel(OMEGA_LABEL)
+    ax.grid(alpha=0.3)
+    return ax
