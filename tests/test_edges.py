@@ -597,14 +597,10 @@ def test_a_branch_end_explained_by_its_event_is_named_without_other_routes(hip_e
     assert br.explained_end(mid, flight) is None
 
 
-@pytest.mark.xfail(strict=False, reason="the default continuation steps can step over this "
-                   "gap of about 0.07 rad/s (|mu| > 1 between about 16.15 and 16.21 rad/s); "
-                   "finding it whatever the steps needs the search to refine where |mu| "
-                   "nears 1 or a margin nears 0")
 def test_an_edge_where_the_stable_cycle_is_lost_is_named_by_its_vanishing_margin():
     """The extended benchmark's middle band ends near 16.21 rad/s where the trailing
     leg's force dip in double support reaches zero: liftoff jumps to the dip, and no
-    orbit is found just below (the multiplier shoots up in the last 1e-3 rad/s before).
+    stable orbit is found just below (the multiplier shoots up in the last 1e-3 rad/s before).
     The edge is located to the resolution and named by that margin; the walk steps across
     the short gap without an orbit onto the cycle that lifts off at the dip."""
     r = min_stride_frequency(BENCHMARK, "extended")
@@ -617,10 +613,11 @@ def test_an_edge_where_the_stable_cycle_is_lost_is_named_by_its_vanishing_margin
     assert band.low_orbit.stable and abs(band.low_orbit.omega - e.bracket[1]) < 1e-9
     assert band.omega_low == e.omega  # the band's edge is the located one
     assert 0 < band.low_orbit.margins["trailing_force_dip"].value < 0.01 * 9.81
-    # continuation from the band's last orbit loses the cycle just below the bracket
-    lost_at = periodic_orbit(BENCHMARK, "extended", e.bracket[0] - 0.01,
-                             guess=band.low_orbit.state, describe_orbit=False)
-    assert not lost_at.exists
+    # just below the bracket, continuation from the band's last orbit finds no stable cycle
+    # (none at all, or the unstable one whose liftoff has jumped to the dip)
+    below = periodic_orbit(BENCHMARK, "extended", e.bracket[0] - 0.01,
+                           guess=band.low_orbit.state, describe_orbit=False)
+    assert not (below.exists and below.stable)
     # the walk went on beyond the gap (a hop), and the lowest band is unaffected
     assert (r.branch.route == "hop").any()
     assert r.bands[-1].upper.kind == "torus" and r.bands[-1].omega_high < e.bracket[0]

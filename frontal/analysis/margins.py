@@ -115,6 +115,13 @@ class Margins(dict):
     """
 
     scuff_depth = float("nan")
+    release_lift = float("nan")
+    """The released foot's initial lift c (m/s^3), height = c (t - t_liftoff)^3 just after
+    liftoff (:data:`LIFT_FRACTION`); nan when not computed. Not a margin: nothing switches
+    where it crosses zero. It is a monitor: where it falls through zero the released foot
+    starts downwards at liftoff, the liftoff turns tangential and the trailing leg's force
+    develops the dip whose zero is a grazing edge, so the search shortens its steps
+    while it approaches zero (:meth:`frontal.analysis.search._Branch.margin_step`)."""
 
     def values_dict(self) -> dict:
         return {k: m.value for k, m in self.items()}
@@ -234,6 +241,10 @@ def _reduce(G, ph):
     return i_td, i_lo, i_cl, f_ss, n_f, f_lead, tilt, dip, _interior_dip(sw[:n_sw])
 
 
+LIFT_FRACTION = 1e-3
+"""Flow length (fraction of the time from liftoff to the section) over which the
+released foot's initial lift c in height = c (t - t_liftoff)^3 is measured."""
+
 RECORD_STEPS = 4000
 """Step budget of the recorded half stride (a half stride takes about a hundred
 steps at rtol 1e-10; the record's buffers are sized by this budget)."""
@@ -298,7 +309,23 @@ def compute(ctx, x, flow=None) -> Margins:
     }
     res = build({k: float(v) for k, v in vals.items() if math.isfinite(float(v))})
     res.scuff_depth = scuff_depth(ctx, rec_t, rec_y, rec_psi, G, i_lo, i_cl)
+    res.release_lift = release_lift(ctx, rec_t, rec_y, rec_psi, G, i_lo)
     return res
+
+
+def release_lift(ctx, rec_t, rec_y, rec_psi, G, i_lo) -> float:
+    """The released foot's initial lift c (m/s^3): height = c (t - t_lo)^3 right after
+    liftoff (record point ``i_lo``, phase 2), from a flow of :data:`LIFT_FRACTION` of the
+    time left to the section; nan if that flow is not possible."""
+    from ..dynamics.layout import P_HC
+
+    t_lo = float(rec_t[i_lo])
+    dt = LIFT_FRACTION * (0.5 * ctx.period - t_lo)
+    if not dt > 0:
+        return math.nan
+    h0 = float(ctx.p[P_HC] - G[i_lo, 3])
+    h1 = _released_height(ctx, rec_y[i_lo], t_lo, rec_psi[i_lo], t_lo + dt)
+    return (h1 - h0) / dt ** 3
 
 
 def _released_height(ctx, y0, t0, psi0, t) -> float:

@@ -532,15 +532,22 @@ class _Branch:
 
     def margin_step(self, seq):
         """Largest next step allowed by the event margins (rad/s): for each margin at the
-        last orbits, :func:`frontal.analysis.continuation.curve_step` against 0, at least
-        ``gap_width``; ``inf`` when no margin limits it."""
+        last orbits, and for the released foot's initial lift
+        (:attr:`frontal.analysis.margins.Margins.release_lift`),
+        :func:`frontal.analysis.continuation.curve_step` against 0, at least
+        ``gap_width``; ``inf`` when none limits it."""
         if len(seq) < 2:
             return math.inf
         names = set(seq[-1].margins or {}) & set(seq[-2].margins or {})
         om = [r.omega for r in seq]
+        curves = [[r.margins[n].value if r.margins and n in r.margins else math.nan for r in seq]
+                  for n in names]
+        # the released foot's initial lift: a monitor, not a margin (it names no edge), whose
+        # zero announces the trailing-force dip of a liftoff turning tangential
+        curves.append([getattr(r.margins, "release_lift", math.nan) if r.margins is not None
+                       else math.nan for r in seq])
         h = math.inf
-        for n in names:
-            v = [r.margins[n].value if r.margins and n in r.margins else math.nan for r in seq]
+        for v in curves:
             hn = curve_step(om, v, 0.0)
             if math.isfinite(hn):
                 h = min(h, hn)
