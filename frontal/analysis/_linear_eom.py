@@ -174,6 +174,46 @@ def fixed_hip_td_ref(l, ld, lsw, ln, lnd, ln2, lnd2, m, g, rho, d, I, k, b, kb, 
 
 
 @njit(cache=True, fastmath=False)
+def fixed_hip_g_td_tilted(l, th, ld, thd, lsw, m, g, rho, d, I, out):
+    x0 = cos(th)
+    x1 = sin(th)
+    out[0] = x0
+    out[1] = -l*x1 + lsw*x1 - 2*rho*x0
+    out[2] = 0.0
+    out[3] = 0.0
+    out[4] = -x0
+
+
+@njit(cache=True, fastmath=False)
+def fixed_hip_R_td_tilted(l, th, ld, thd, lsw, m, g, rho, d, I, out):
+    out[0] = 1
+    out[1] = 0.0
+    out[2] = 0.0
+    out[3] = 0.0
+    out[4] = 0.0
+    out[5] = 0.0
+    out[6] = 1
+    out[7] = 0.0
+    out[8] = 0.0
+    out[9] = 0.0
+    out[10] = 0.0
+    out[11] = 0.0
+    out[12] = 1
+    out[13] = -rho
+    out[14] = 0.0
+    out[15] = 0.0
+    out[16] = 0.0
+    out[17] = 0.0
+    out[18] = 0.0
+    out[19] = 0.0
+    out[20] = 0.0
+    out[21] = 0.0
+    out[22] = 0.0
+    out[23] = 0.0
+    out[24] = 1
+
+
+@njit(cache=True, fastmath=False)
 def fixed_ankle_A_ss(l, ld, lsw, ln, lnd, ln2, lnd2, m, g, rho, d, I, k, b, kb, kp, kd, out):
     x0 = d**2
     x1 = I + m*x0
@@ -335,3 +375,43 @@ def fixed_ankle_acc_ds(l, ld, lsw, ln, lnd, ln2, lnd2, m, g, rho, d, I, k, b, kb
 @njit(cache=True, fastmath=False)
 def fixed_ankle_td_ref(l, ld, lsw, ln, lnd, ln2, lnd2, m, g, rho, d, I, k, b, kb, kp, kd, out):
     out[0] = l - lsw
+
+
+@njit(cache=True, fastmath=False)
+def fixed_ankle_g_td_tilted(l, th, ld, thd, lsw, m, g, rho, d, I, out):
+    out[0] = 1
+    out[1] = 2*rho*cos(th)
+    out[2] = 0.0
+    out[3] = 0.0
+    out[4] = -1
+
+
+@njit(cache=True, fastmath=False)
+def fixed_ankle_R_td_tilted(l, th, ld, thd, lsw, m, g, rho, d, I, out):
+    x0 = cos(th)
+    x1 = sin(th)
+    out[0] = 1
+    out[1] = 0.0
+    out[2] = 0.0
+    out[3] = 0.0
+    out[4] = 0.0
+    out[5] = 0.0
+    out[6] = 1
+    out[7] = 0.0
+    out[8] = 0.0
+    out[9] = 0.0
+    out[10] = 0.0
+    out[11] = -thd*(d*x0 + rho*x1)
+    out[12] = 1
+    out[13] = -d*x1 + rho*x0
+    out[14] = 0.0
+    out[15] = 0.0
+    out[16] = 0.0
+    out[17] = 0.0
+    out[18] = 0.0
+    out[19] = 0.0
+    out[20] = 0.0
+    out[21] = 0.0
+    out[22] = 0.0
+    out[23] = 0.0
+    out[24] = 1

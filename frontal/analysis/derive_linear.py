@@ -98,6 +98,31 @@ def _emit_body(name, args, exprs):
 
 OUTPUTS = ("A_ss", "f_ss", "A_ds", "f_ds", "g_td", "R_td", "g_lo", "acc_ss", "acc_ds", "td_ref")
 
+ARGS_TILTED = ["l", "th", "ld", "thd", "lsw", "m", "g", "rho", "d", "I"]
+"""Argument order of the touchdown terms at a tilted state (then the output array)."""
+
+TILTED_OUTPUTS = ("g_td_tilted", "R_td_tilted")
+
+
+def tilted_touchdown_terms(model: str) -> dict:
+    """The touchdown guard's gradient and the impact's Jacobian at any state, tilt included.
+
+    The linear theory about a swaying reference (:mod:`frontal.analysis.linear_sway`)
+    meets touchdown at the reference's tilt theta_td and tilt rate, not at zero:
+    ``g_td_tilted`` (5,) is the gradient of the swing foot's height and
+    ``R_td_tilted`` (5 x 5) the Jacobian of the plastic impact
+    [l, theta, l_dot + (M12/M11) theta_dot, 0, l_sw] there. At zero tilt they
+    equal ``g_td`` and ``R_td`` of :func:`linear_terms`.
+    """
+    if model not in MODELS:
+        raise ValueError(f"model must be one of {MODELS}, got {model!r}")
+    M, _, _, _ = lagrangian_terms(model)
+    _, foot = geometry(model)
+    x = sp.Matrix([l, th, ld, thd, lsw])
+    R = sp.Matrix([l, th, ld + M[0, 1] / M[0, 0] * thd, 0, lsw])
+    return {"g_td_tilted": sp.simplify(sp.Matrix([foot[1]]).jacobian(x)),
+            "R_td_tilted": sp.simplify(R.jacobian(x))}
+
 
 def generate() -> str:
     """The source of ``frontal/analysis/_linear_eom.py``."""
@@ -118,6 +143,9 @@ def generate() -> str:
             e = terms[name]
             exprs = list(e) if isinstance(e, sp.MatrixBase) else [e]
             chunks.append(_emit_body(f"{model}_{name}", ARGS, exprs))
+        tilted = tilted_touchdown_terms(model)
+        for name in TILTED_OUTPUTS:
+            chunks.append(_emit_body(f"{model}_{name}", ARGS_TILTED, list(tilted[name])))
     return "\n\n\n".join(chunks) + "\n"
 
 
