@@ -46,6 +46,7 @@ FLAT = {
     "orbits": "analysis", "continuation": "analysis", "margins": "analysis", "search": "analysis",
     "simulation": "analysis", "sweeps": "analysis", "maps": "analysis", "predict": "analysis",
     "design": "analysis", "reference": "analysis", "linear": "analysis", "_linear_eom": "analysis",
+    "linear_sway": "analysis",
     "derive_linear": "analysis",
     # book layer
     "studies": "book", "claims": "book", "cache": "book", "reproduce": "book", "plots": "book",

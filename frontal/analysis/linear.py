@@ -691,7 +691,8 @@ class LinearMinFrequency:
 
 def linear_min_stride_frequency(params: ModelParams, model="fixed_hip", omega_max=None,
                                 omega_min=None, step=None, resolution=0.01,
-                                steps=DEFAULT_STEPS, control=None, ablate=()) -> LinearMinFrequency:
+                                steps=DEFAULT_STEPS, control=None, ablate=(),
+                                terms=None) -> LinearMinFrequency:
     """omega_s,min of the linear theory: lower edge of its lowest stable band.
 
     The scan runs down from ``omega_max`` (default 2.5 (omega_n + omega_p),
@@ -699,8 +700,24 @@ def linear_min_stride_frequency(params: ModelParams, model="fixed_hip", omega_ma
     0.2 omega_max) in steps of ``step`` (default omega_max / 60), each upright
     gait warm-started from the previous one; every change of stability is
     bisected to ``resolution`` rad/s. ``ablate`` as for :func:`linear_multipliers`.
+    ``terms``, when given, scans the theory about the swaying reference instead,
+    with those of its terms (:func:`frontal.analysis.linear_sway.sway_multipliers`).
     """
     from ..dynamics import validation
+
+    if terms is not None:
+        from .linear_sway import sway_multipliers, term_flags
+
+        term_flags(terms)
+        if ablate:
+            raise ValueError("ablate applies to the upright theory only: give ablate or terms")
+
+    def theory(om, guess):
+        if terms is None:
+            return linear_multipliers(params, model, om, guess=guess, steps=steps,
+                                      control=control, ablate=ablate)
+        return sway_multipliers(params, model, om, terms, guess=guess, steps=steps,
+                                control=control)
 
     # the same scan options, defaults and checks as the nonlinear search
     opts = validation.search_options(
@@ -711,11 +728,9 @@ def linear_min_stride_frequency(params: ModelParams, model="fixed_hip", omega_ma
     rows = []
 
     def solve(om, guess):
-        r = linear_multipliers(params, model, om, guess=guess, steps=steps, control=control,
-                               ablate=ablate)
+        r = theory(om, guess)
         if not r.exists and guess is not None:
-            r = linear_multipliers(params, model, om, steps=steps, control=control,
-                                   ablate=ablate)
+            r = theory(om, None)
         rows.append(r.to_dict())
         return r
 

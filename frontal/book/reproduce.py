@@ -305,6 +305,8 @@ STUDIES = [
     ("frontal.book.studies_linear", "convergence_study", {}),
     ("frontal.book.studies_linear", "cohort_study", {"n_models": 50, "seed": 1}),
     ("frontal.book.studies_linear", "scaling_study", {}),
+    ("frontal.book.studies_linear", "sway_cohort_study", {"n_models": 50, "seed": 1}),
+    ("frontal.book.studies_linear", "sway_convergence_study", {}),
 ]
 """Every study a chapter runs at full size, with the arguments the chapters pass
 (chapters 7-8: the 50-model cohort, seed 1, and the 10 validation models, seed 2)."""

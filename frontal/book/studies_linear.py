@@ -11,7 +11,13 @@ Four computations, each cached under ``data/`` through
   random cohort (Table I, chapter 7) beside its nonlinear omega_s,min;
 * ``linear_scaling``: the linear omega_s,min on a grid of omega_n and l0,
   the test of eq. 5's omega_n + omega_p form that the cohort alone cannot
-  give (its omega_n and omega_p are drawn together).
+  give (its omega_n and omega_p are drawn together);
+* ``linear_sway_cohort_seed<seed>``: the cohort's omega_s,min from the theory
+  about the swaying reference (:mod:`frontal.analysis.linear_sway`), with
+  every term, with none (the upright theory), each term alone and each term
+  left out, beside the nonlinear omega_s,min;
+* ``linear_sway_convergence``: the swaying theory's multipliers against the
+  nonlinear ones as the hip width (and the sway) goes to zero.
 
 All frequencies in rad/s, lengths in m, tilts in rad.
 """
@@ -23,6 +29,7 @@ import numpy as np
 import pandas as pd
 
 from ..analysis import linear as L
+from ..analysis import linear_sway as LS
 from ..analysis.sweeps import ENGINE_MODELS
 from ..dynamics.params import BENCHMARK, ModelParams
 
@@ -274,3 +281,124 @@ def scaling_study(recompute=False, quick=False):
          "width_ratio": 0.5, "steps": L.DEFAULT_STEPS}
     return _cached("linear_scaling", p, lambda: scaling(BENCHMARK, wns, l0s, MODELS, 0.5),
                    recompute, quick)
+
+
+# --------------------------------------------------------------------------
+# the theory about the swaying reference (chapter 16)
+# --------------------------------------------------------------------------
+def term_sets() -> dict:
+    """Named sets of the swaying theory's terms: every one, none, each alone, each left out."""
+    sets = {"all": LS.ALL_TERMS, "none": ()}
+    for t in LS.ALL_TERMS:
+        sets[f"only_{t}"] = (t,)
+    for t in LS.ALL_TERMS:
+        sets[f"without_{t}"] = tuple(x for x in LS.ALL_TERMS if x != t)
+    return sets
+
+
+def _warm_sway() -> None:
+    """Load the swaying theory's compiled code before a pool forks."""
+    for model in MODELS:
+        LS.sway_multipliers(BENCHMARK, model, 20.0)
+
+
+def _sway_row(item) -> dict:
+    """One cohort model: the swaying theory's omega_s,min for every term set, and its
+    lateral multiplier at the nonlinear edge (all terms)."""
+    params, model, omega_nl, sets = item
+    row = {}
+    for name, terms in sets:
+        r = L.linear_min_stride_frequency(params, model, terms=terms)
+        row[f"omega_{name}"] = r.omega
+        row[f"crossing_{name}"] = r.crossing
+        row[f"n_bands_{name}"] = len(r.bands)
+    if math.isfinite(omega_nl):
+        r = LS.sway_multipliers(params, model, omega_nl)
+        row["sway_lateral_at_nl_edge"] = lateral_multiplier(r.multipliers).real \
+            if r.exists else math.nan
+        row["theta_td_at_nl_edge"] = r.durations.get("theta_td", math.nan)
+    return row
+
+
+def sway_cohort(frame: pd.DataFrame, models=MODELS, sets=None, executor=None) -> pd.DataFrame:
+    """omega_s,min of the swaying theory for every model of a random-cohort table.
+
+    ``frame`` is :func:`frontal.book.studies.random_study`'s table. ``sets`` maps
+    a name to the terms kept (default :func:`term_sets` for the fixed hip, every
+    term and none for the fixed ankle). Returns one row per (model, index) with
+    ``omega_nl`` (the nonlinear omega_s,min), ``omega_<set>``, ``crossing_<set>``,
+    ``n_bands_<set>`` and ``error_<set>`` = omega_<set> - omega_nl (rad/s).
+    """
+    from ..analysis.sweeps import map_points
+
+    fields = list(ModelParams.__dataclass_fields__)
+    items, keep = [], []
+    for rec in frame.to_dict("records"):
+        if rec["model"] not in models:
+            continue
+        p = ModelParams.from_dict({k: rec[k] for k in fields})
+        if sets is not None:
+            chosen = sets
+        elif rec["model"] == "fixed_hip":
+            chosen = term_sets()
+        else:
+            chosen = {k: v for k, v in term_sets().items() if k in ("all", "none")}
+        items.append((p, rec["model"], float(rec["omega_min"]), tuple(chosen.items())))
+        keep.append({"model": rec["model"], "index": rec["index"], "omega_n": rec["omega_n"],
+                     "omega_nl": rec["omega_min"], "crossing_nl": rec["crossing"],
+                     "hip_width": rec["hip_width"]})
+    out = map_points(_sway_row, items, executor=executor, progress=False,
+                     key=lambda it: (repr(it[0]), it[1]), warm=(_warm_sway,))
+    df = pd.concat([pd.DataFrame(keep), out.reset_index(drop=True)], axis=1)
+    for c in [c for c in df.columns if c.startswith("omega_") and c not in ("omega_n", "omega_nl")]:
+        df[f"error_{c[len('omega_'):]}"] = df[c] - df.omega_nl
+    return df
+
+
+def sway_convergence(params: ModelParams = BENCHMARK, widths=None, models=MODELS,
+                     omega: float = 20.0) -> pd.DataFrame:
+    """Swaying and upright theories against the nonlinear multipliers as the hip width shrinks."""
+    from ..analysis.orbits import periodic_orbit
+
+    widths = [0.45, 0.3, 0.2, 0.1, 0.05, 0.025, 0.0125] if widths is None else list(widths)
+    rows = []
+    for m in models:
+        for w in widths:
+            p = params.replace(hip_width=w)
+            up = L.linear_multipliers(p, m, omega)
+            sw = LS.sway_multipliers(p, m, omega)
+            z = sw.reference
+            orb = periodic_orbit(p, m, omega, guess=list(z), describe_orbit=False)
+            ok = orb.exists
+            rows.append({"model": m, "hip_width": w, "omega": omega,
+                         "sway": L.sway_amplitude(orb) if ok else math.nan,
+                         "theta_td": sw.durations.get("theta_td", math.nan),
+                         "error_upright": match_error(up.multipliers, orb.multipliers)
+                         if ok else math.nan,
+                         "error_sway": match_error(sw.multipliers, orb.multipliers)
+                         if ok else math.nan,
+                         "nl_lateral": lateral_multiplier(orb.multipliers).real,
+                         "upright_lateral": lateral_multiplier(up.multipliers).real,
+                         "sway_lateral": lateral_multiplier(sw.multipliers).real})
+    return pd.DataFrame(rows)
+
+
+def sway_cohort_study(n_models=50, seed=1, recompute=False, quick=False):
+    """The random cohort's omega_s,min from the swaying theory, term by term."""
+    from .studies import _cached, random_study
+
+    nl = random_study(n_models=n_models, seed=seed, recompute=False, quick=quick).frame
+    p = {"n": n_models, "seed": seed, "steps": L.DEFAULT_STEPS, "terms": list(LS.ALL_TERMS),
+         "nonlinear": {"models": list(nl.model), "omega_min": [float(x) for x in nl.omega_min]}}
+    return _cached(f"linear_sway_cohort_seed{seed}", p, lambda: sway_cohort(nl), recompute, quick)
+
+
+def sway_convergence_study(recompute=False, quick=False):
+    """Swaying vs upright theory against the nonlinear multipliers as the sway goes to zero."""
+    from .studies import _cached
+
+    widths = [0.45, 0.1, 0.025] if quick else [0.45, 0.3, 0.2, 0.1, 0.05, 0.025, 0.0125]
+    p = {"params": BENCHMARK, "models": MODELS, "widths": widths, "omega": 20.0,
+         "steps": L.DEFAULT_STEPS, "terms": list(LS.ALL_TERMS)}
+    return _cached("linear_sway_convergence", p,
+                   lambda: sway_convergence(BENCHMARK, widths, MODELS, 20.0), recompute, quick)
