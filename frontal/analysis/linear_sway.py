@@ -437,6 +437,7 @@ def swaying_gait(params, omega, model="fixed_hip", terms=ALL_TERMS, guess=None,
 
     fz, s = P(z)
     res = math.inf
+    J = None
     for _ in range(30):
         if s:
             return z, s, math.inf
@@ -444,14 +445,15 @@ def swaying_gait(params, omega, model="fixed_hip", terms=ALL_TERMS, guess=None,
         res = float(np.max(np.abs(r)))
         if res < tol:
             return z, st.OK, res
-        J = np.empty((NR, NR))
-        for j in range(NR):
-            e = np.zeros(NR)
-            e[j] = 1e-7 * max(1.0, abs(z[j]))
-            fj, sj = P(z + e)
-            if sj:
-                return z, st.NO_CONVERGENCE, res
-            J[:, j] = (fj - fz) / e[j]
+        if J is None:  # finite differences; between them Broyden updates (no maps)
+            J = np.empty((NR, NR))
+            for j in range(NR):
+                e = np.zeros(NR)
+                e[j] = 1e-7 * max(1.0, abs(z[j]))
+                fj, sj = P(z + e)
+                if sj:
+                    return z, st.NO_CONVERGENCE, res
+                J[:, j] = (fj - fz) / e[j]
         try:
             dz = -np.linalg.solve(J - np.eye(NR), r)
         except np.linalg.LinAlgError:
@@ -463,6 +465,12 @@ def swaying_gait(params, omega, model="fixed_hip", terms=ALL_TERMS, guess=None,
             if s2 == 0 and np.max(np.abs(ft - zt)) < res:
                 break
             lam *= 0.5
+        rest = float(np.max(np.abs(ft - zt))) if s2 == 0 else math.inf
+        if s2 == 0 and lam == 1.0 and rest < 0.2 * res:
+            sz = zt - z
+            J = J + np.outer((ft - fz) - J @ sz, sz) / float(sz @ sz)
+        else:
+            J = None  # slow or damped: a fresh Jacobian at the next iterate
         z, fz, s = zt, ft, s2
     res = float(np.max(np.abs(fz - z))) if s == 0 else math.inf
     return z, (st.OK if res < 1e3 * tol else st.NO_CONVERGENCE), res

@@ -310,6 +310,7 @@ def _sway_row(item) -> dict:
     for name, terms in sets:
         r = L.linear_min_stride_frequency(params, model, terms=terms)
         row[f"omega_{name}"] = r.omega
+        row[f"first_band_{name}"] = r.first_band_edge
         row[f"crossing_{name}"] = r.crossing
         row[f"n_bands_{name}"] = len(r.bands)
     if math.isfinite(omega_nl):
@@ -327,7 +328,8 @@ def sway_cohort(frame: pd.DataFrame, models=MODELS, sets=None, executor=None) ->
     a name to the terms kept (default :func:`term_sets` for the fixed hip, every
     term and none for the fixed ankle). Returns one row per (model, index) with
     ``omega_nl`` (the nonlinear omega_s,min), ``omega_<set>``, ``crossing_<set>``,
-    ``n_bands_<set>`` and ``error_<set>`` = omega_<set> - omega_nl (rad/s).
+    ``n_bands_<set>``, ``error_<set>`` = omega_<set> - omega_nl (lowest bands) and
+    ``error_first_<set>`` (first bands met on the way down), in rad/s.
     """
     from ..analysis.sweeps import map_points
 
@@ -346,12 +348,15 @@ def sway_cohort(frame: pd.DataFrame, models=MODELS, sets=None, executor=None) ->
         items.append((p, rec["model"], float(rec["omega_min"]), tuple(chosen.items())))
         keep.append({"model": rec["model"], "index": rec["index"], "omega_n": rec["omega_n"],
                      "omega_nl": rec["omega_min"], "crossing_nl": rec["crossing"],
+                     "omega_nl_first_band": rec.get("omega_min_first_band", rec["omega_min"]),
                      "hip_width": rec["hip_width"]})
     out = map_points(_sway_row, items, executor=executor, progress=False,
                      key=lambda it: (repr(it[0]), it[1]), warm=(_warm_sway,))
     df = pd.concat([pd.DataFrame(keep), out.reset_index(drop=True)], axis=1)
-    for c in [c for c in df.columns if c.startswith("omega_") and c not in ("omega_n", "omega_nl")]:
+    for c in [c for c in out.columns if c.startswith("omega_")]:
         df[f"error_{c[len('omega_'):]}"] = df[c] - df.omega_nl
+    for c in [c for c in out.columns if c.startswith("first_band_")]:
+        df[f"error_first_{c[len('first_band_'):]}"] = df[c] - df.omega_nl_first_band
     return df
 
 
