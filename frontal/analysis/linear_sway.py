@@ -35,9 +35,9 @@ switched off (``terms``):
     for the fixed hip, +2 rho theta for the fixed ankle), so the reference
     touches down early or late;
 ``preload``
-    at touchdown the leading leg is shorter (fixed hip) or longer (fixed
-    ankle) than the trailing one by |dG/dtheta theta_td| = 2 rho theta_td to
-    first order, so double support starts preloaded;
+    at touchdown the leading leg's length differs from the trailing one's by
+    dG/dtheta theta_td (2 rho tan theta_td, to first order), so double support
+    starts with one leg preloaded against the other;
 ``touchdown_tilt``
     the touchdown guard's gradient, the impact, double support and liftoff
     are linearised at the reference's tilt theta_td (and tilt rate) instead of
