@@ -199,6 +199,38 @@ def _linear_edges(key):
     return 1
 
 
+def _sway_edges(key):
+    """The swaying theory's fixed-hip omega_s,min of one cohort model, recomputed (chapter 16)."""
+    from frontal.analysis.linear import linear_min_stride_frequency
+    from frontal.analysis.linear_sway import ALL_TERMS
+
+    df, _ = _table(key)
+    nl, _ = _table("random_models_seed1")
+    row = df[(df.model == "fixed_hip") & np.isfinite(df.omega_all)].iloc[0]
+    rec = nl[(nl.model == row.model) & (nl["index"] == row["index"])].iloc[0]
+    p = ModelParams.from_dict({k: rec[k] for k in ModelParams.__dataclass_fields__})
+    _same_edge(linear_min_stride_frequency(p, row.model, terms=ALL_TERMS).omega,
+               float(row.omega_all), 0.01)
+    return 1
+
+
+def _sway_rows(key):
+    """The swaying theory's lateral multiplier of one row per model, recomputed (chapter 16)."""
+    from frontal.analysis.linear_sway import sway_multipliers
+    from frontal.book.studies_linear import lateral_multiplier
+
+    df, _ = _table(key)
+    n = 0
+    for model, g in df.groupby("model"):
+        row = g[np.isfinite(g.sway_lateral)].iloc[0]
+        r = sway_multipliers(BENCHMARK.replace(hip_width=float(row.hip_width)), model,
+                             float(row.omega))
+        assert abs(lateral_multiplier(r.multipliers).real - row.sway_lateral) <= MULTIPLIER_TOL, \
+            (key, model)
+        n += 1
+    return n
+
+
 def _why_gains(key):
     from frontal.book.studies_why import _far_gain_point
 
@@ -324,6 +356,7 @@ CHECKS = {
     "leg_mass_offset": _leg_mass_offset, "design": _design,
     "linear_branches": _linear_rows, "linear_convergence": _linear_rows,
     "linear_cohort_seed1": _linear_edges, "linear_scaling": _linear_edges,
+    "linear_sway_cohort_seed1": _sway_edges, "linear_sway_convergence": _sway_rows,
     "why_gains": _why_gains, "edge_margins": _edge_margins, "why_inverse": _why_inverse,
     "liftoff_tangency": _liftoff_tangency, "edge_tolerance": _edge_tolerance,
     "sampling": _sampling, "c18_tolerance": _c18_tolerance,
