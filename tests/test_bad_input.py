@@ -349,7 +349,8 @@ def test_check_with_frontal_data_missing_or_a_file(tmp_path, where):
     assert rc == 1 and "directory" in text.splitlines()[0]
     # the studies that take their robots from the random cohort's cache cannot name their
     # own cache without it: they are listed by study, as not checked
-    from_cohort = {"linear_cohort_seed1": "cohort_study", "bounce_width_seed1": "bounce_width_study"}
+    from_cohort = {"linear_cohort_seed1": "cohort_study", "bounce_width_seed1": "bounce_width_study",
+                   "linear_sway_cohort_seed1": "sway_cohort_study"}
     assert all(k in text for k in KEYS if k not in from_cohort)
     assert all(f"{study}(" in text and "not checked" in text for study in from_cohort.values())
 
