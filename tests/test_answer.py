@@ -28,6 +28,8 @@ def test_the_statements_can_fail(facts):
              "ankle_worse": {"maxdev_fixed_ankle": facts["maxdev_fixed_hip"] - 0.1},
              "scaling": {"a_fixed_hip": 0.9},
              "bounce_above_natural": {"bounce_ratio_lo": 0.95},
+             "bounce_beats_eq5": {"bmaxdev_fixed_hip": facts["maxdev_fixed_hip"] + 0.1},
+             "ankle_below_bounce": {"bounce_edge_median_fixed_ankle": 0.2},
              "edge_at_bounce": {"bounce_edge_median_fixed_hip": 1.5}}
     assert set(flips) == set(answer.STATEMENTS)
     for name, change in flips.items():
@@ -52,7 +54,8 @@ def test_the_first_page_states_the_answer_before_the_figure():
     for k in used:  # glued as "ans_<fact>" from answer.facts(), or by its own name
         assert f'"{k}"' in code or f'"ans_{k}"' in code, f"ans_{k} is not glued"
     facts_used = {"maxdev_fixed_hip", "maxdev_fixed_ankle", "a_fixed_hip", "c_fixed_hip",
-                  "bounce_ratio_lo", "bounce_ratio_hi", "tol"}
+                  "bounce_ratio_lo", "bounce_ratio_hi", "tol", "bmaxdev_fixed_hip",
+                  "bmedrel_fixed_hip", "bmaxdev_fixed_ankle"}
     assert facts_used <= used, facts_used - used
     fig = next(i for i, c in enumerate(cells) if "glue:figure" in "".join(c["source"]))
     assert fig > 0

@@ -15,6 +15,7 @@ import numpy as np
 from . import studies as S
 from . import studies_linear as SL
 from .regression import fit
+from .studies_predict import with_bounce
 
 COHORT = {"n_models": 50, "seed": 1}
 """Chapter 7's random cohort (the paper's Table I), from which the scaling is fitted."""
@@ -41,12 +42,16 @@ def facts(quick: bool = False) -> dict:
     - ``bounce_ratio_lo``, ``bounce_ratio_hi``: the smallest and largest bounce
       resonance :math:`\\omega_b/\\omega_n` over the cohort (fixed hip; chapter 16);
     - ``bounce_edge_median_fixed_hip`` (and ``_fixed_ankle``): the median of
-      :math:`\\omega_{s,\\min} - \\omega_b` over the cohort models whose edge is a flip (rad/s).
+      :math:`\\omega_{s,\\min} - \\omega_b` over the cohort models whose edge is a flip (rad/s);
+    - ``bmaxdev_fixed_hip``, ``bmaxdev_fixed_ankle``: the largest
+      :math:`|\\omega_b - \\omega_{s,\\min}|` over the fresh models, with
+      :math:`\\omega_b` from :func:`frontal.analysis.predict.bounce_resonance` (rad/s), and
+      ``bmedrel_fixed_hip`` (and ``_fixed_ankle``) its median relative miss (-).
     """
     n, nv = ((QUICK_SIZES["n_models"], QUICK_SIZES["n_validation"]) if quick
              else (COHORT["n_models"], VALIDATION["n_models"]))
     rm = S.random_study(n_models=n, seed=COHORT["seed"], quick=quick).frame
-    val = S.random_study(n_models=nv, seed=VALIDATION["seed"], quick=quick).frame
+    val = with_bounce(S.random_study(n_models=nv, seed=VALIDATION["seed"], quick=quick).frame)
     co = SL.cohort_study(n_models=n, seed=COHORT["seed"], quick=quick).frame
     out = {"paper_tolerance": PAPER_TOLERANCE}
     for m in ("fixed_hip", "fixed_ankle"):
@@ -55,6 +60,8 @@ def facts(quick: bool = False) -> dict:
         out[f"a_{m}"], out[f"c_{m}"] = float(f.slope), float(f.intercept)
         v = val[val.model == m]
         out[f"maxdev_{m}"] = float((v.omega_pred - v.omega_min).abs().max())
+        out[f"bmaxdev_{m}"] = float((v.omega_b - v.omega_min).abs().max())
+        out[f"bmedrel_{m}"] = float(((v.omega_b - v.omega_min).abs() / v.omega_min).median())
         c = co[co.model == m].dropna(subset=["omega_bounce", "omega_nl_first_band"])
         out[f"bounce_edge_median_{m}"] = float((c.omega_nl_first_band - c.omega_bounce).median())
     b = co[co.model == "fixed_hip"].dropna(subset=["omega_bounce"])
@@ -76,6 +83,13 @@ STATEMENTS = {
     "bounce_above_natural": ("the bounce resonance lies above the natural frequency "
                              "(ratio above 1 for every cohort model)",
                              lambda f: f["bounce_ratio_lo"] > 1 and f["bounce_ratio_hi"] >= f["bounce_ratio_lo"]),
+    "bounce_beats_eq5": ("the derived predictor omega_b misses the fresh robots by less than "
+                         "eq. 5 does, for both simple models",
+                         lambda f: f["bmaxdev_fixed_hip"] < f["maxdev_fixed_hip"]
+                         and f["bmaxdev_fixed_ankle"] < f["maxdev_fixed_ankle"]),
+    "ankle_below_bounce": ("the fixed-ankle edge lies below omega_b (median over the cohort's "
+                           "flip edges)",
+                           lambda f: f["bounce_edge_median_fixed_ankle"] < 0),
     "edge_at_bounce": ("the fixed-hip edge sits at the bounce resonance: over the cohort the "
                        "median of omega_s,min - omega_b is smaller than the paper's 1 rad/s",
                        lambda f: abs(f["bounce_edge_median_fixed_hip"]) < f["paper_tolerance"]),
