@@ -22,9 +22,11 @@ book: $(VENV)/.installed
 	$(VENV)/bin/jupyter-book build --all . --builder html
 
 test: $(VENV)/.installed
-	$(PY) -m pytest -q
-	# every chapter against the committed caches, as a reader's kernel runs it (< 2 min)
-	$(PY) -m pytest -q -p no:cacheprovider --nbval-lax book/
+	# the book from the committed caches: every chapter executed as a reader's kernel runs
+	# it (a cell that raises fails the build); the browser test then reads this build
+	$(VENV)/bin/jupyter-book build --all . --builder html
+	# the suite on both cores, each test file in one worker (its module fixtures built once)
+	FRONTAL_BOOK_HTML=$(CURDIR)/_build/html $(PY) -m pytest -q -n 2 --dist loadfile
 
 bench: $(VENV)/.installed
 	$(PY) benchmarks/bench_core.py

@@ -86,7 +86,7 @@ CORE_MODULES = ("dynamics/_jit", "dynamics/checks", "dynamics/params", "dynamics
                 "dynamics/engine", "dynamics/variational", "dynamics/validation", "analysis/orbits",
                 "analysis/search", "analysis/continuation", "analysis/margins",
                 "dynamics/status", "analysis/predict", "analysis/design", "dynamics/models/*",
-                "analysis/linear", "analysis/_linear_eom")
+                "analysis/linear", "analysis/linear_sway", "analysis/_linear_eom")
 """The numerical core: modules (``dynamics/models/*``: every
 file of ``frontal/dynamics/models``) whose
 source is hashed into every cache's fingerprint. Every module of the package that
@@ -94,7 +94,7 @@ these import is among them (a test checks it): the search's predictor and edges
 (``continuation``), the event margins that name its edges and ends (``margins``)
 and its default scan and step (``validation``) decide what it computes; the
 bounce's resonance edge (``predict``) is computed by the linear theory's upright
-gait (``linear``)."""
+gait (``linear``), whose scan of the swaying theory is ``linear_sway``'s."""
 
 FORMATS = ("csv", "parquet")
 

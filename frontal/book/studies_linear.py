@@ -144,6 +144,16 @@ def _warm_linear() -> None:
     L.vertical_multipliers(BENCHMARK, 20.0)
 
 
+def _at_edge(rec) -> float:
+    """Where a cohort row's nonlinear cycle is compared "at the edge": its lowest stable
+    orbit (``omega_min_orbit``, within the edge's bracket on its stable side), since at a
+    grazing edge located exactly the cycle is on the boundary of existing; the located edge
+    itself where no orbit is recorded."""
+    om = rec.get("omega_min_orbit", math.nan)
+    om = float(om) if om is not None else math.nan
+    return om if math.isfinite(om) else float(rec["omega_min"])
+
+
 def _cohort_row(item) -> dict:
     """One cohort model: the linear omega_s,min and the comparison at the nonlinear edge."""
     params, model, omega_nl = item
@@ -180,7 +190,7 @@ def cohort(frame: pd.DataFrame, executor=None) -> pd.DataFrame:
     items, keep = [], []
     for rec in frame.to_dict("records"):
         p = ModelParams.from_dict({k: rec[k] for k in fields})
-        items.append((p, rec["model"], float(rec["omega_min"])))
+        items.append((p, rec["model"], _at_edge(rec)))
         keep.append({"model": rec["model"], "index": rec["index"], "omega_n": rec["omega_n"],
                      "omega_p": rec["omega_p"], "omega_pred": rec["omega_pred"],
                      "omega_nl": rec["omega_min"], "crossing_nl": rec["crossing"],
@@ -345,7 +355,7 @@ def sway_cohort(frame: pd.DataFrame, models=MODELS, sets=None, executor=None) ->
             chosen = term_sets()
         else:
             chosen = {k: v for k, v in term_sets().items() if k in ("all", "none")}
-        items.append((p, rec["model"], float(rec["omega_min"]), tuple(chosen.items())))
+        items.append((p, rec["model"], _at_edge(rec), tuple(chosen.items())))
         keep.append({"model": rec["model"], "index": rec["index"], "omega_n": rec["omega_n"],
                      "omega_nl": rec["omega_min"], "crossing_nl": rec["crossing"],
                      "omega_nl_first_band": rec.get("omega_min_first_band", rec["omega_min"]),
