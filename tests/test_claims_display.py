@@ -65,8 +65,9 @@ def test_table_rounds_flattens_and_names_units():
     piv = df.pivot_table(index="mass", columns="model", values="omega_min")
     out = tables.flat(piv)
     assert list(out.columns)[0] == "mass $m$ (kg)"  # the index became a column with its unit
-    html = tables.table(df, digits=4).to_html()
+    html = tables.table(df, digits=4, missing="no_cycle").to_html()
     assert "15.46" in html and "15.456353" not in html and "—" in html
+    assert "—: no stable cycle was found" in html  # the dash's meaning, under the table
     assert r"\(\omega_{s,\min}\) (rad/s)" in html and "fixed hip" in html
     assert 'class="tex2jax_process"' in html  # the page typesets the math in it
 

@@ -61,6 +61,12 @@ HEADERS = {
     "set": "parameter set",
     "variant": "variant",
     "index": "#",
+    "rho_min": "half the threshold width ρ_min (m)",
+    "omega_min_first_band": "first band's lower edge (rad/s)",
+    "omega_ref": "reference ω_s (rad/s)",
+    "max_multiplier_ref": "largest multiplier |μ| at the reference ω_s",
+    "edge_kind": "kind of the lower edge",
+    "edge_event": "the margin that vanishes there",
 }
 """Readable headers (with units) for the column names the studies use."""
 
@@ -182,17 +188,44 @@ def round_sig(v, digits=4):
     return round(v, digits - 1 - int(math.floor(math.log10(abs(v)))))
 
 
+DASH = "—"
+"""How a table shows a cell without a value. It has one meaning per table, said under
+the table (:data:`MISSING`); where one table holds missing values of two meanings, its
+cells say them in words instead."""
+
+MISSING = {
+    "no_cycle": "no stable cycle was found",
+    "not_computed": "not computed",
+    "not_applicable": "does not apply",
+    "no_threshold": "no threshold width below the widths scanned",
+    "no_edge": "no upper edge: the band reaches the top of the scan",
+    "no_case": "no robot falls in this group",
+}
+"""What a missing value means, by the key a table is given (``table(..., missing=key)``);
+the one list every table of the book takes its words from."""
+
+MISSING_SHORT = {"no_cycle": "no stable cycle", "not_computed": "not computed",
+                 "not_applicable": "does not apply", "no_threshold": "none found",
+                 "no_edge": "top of the scan", "no_case": "no robot"}
+"""The same meanings as short words, for cells of a table that has more than one."""
+
+
+def _is_missing(v) -> bool:
+    return v is None or (isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_))
+                         and not math.isfinite(v))
+
+
 def _fmt(digits):
     def f(v):
         if v is None or (isinstance(v, float) and math.isnan(v)):
-            return "—"
+            return DASH
         if isinstance(v, (bool, np.bool_)):
             return "yes" if v else "no"
         if isinstance(v, numbers.Integral):
             return f"{int(v):d}"
         if isinstance(v, numbers.Real):
             if not math.isfinite(v):
-                return "—"
+                return DASH
             r = round_sig(float(v), digits)
             if r == 0:
                 return "0"
@@ -249,7 +282,7 @@ def flat(df: pd.DataFrame) -> pd.DataFrame:
 
 
 def table(df: pd.DataFrame, digits: int = 4, headers: dict | None = None, caption: str | None = None,
-          decimals: int | None = None):
+          decimals: int | None = None, missing: str | dict | None = None):
     """The book's table: a Styler of :func:`flat` ``df`` rounded to ``digits`` significant digits.
 
     Parameters
@@ -265,13 +298,25 @@ def table(df: pd.DataFrame, digits: int = 4, headers: dict | None = None, captio
     decimals : int, optional
         Decimals of the stride frequencies (columns in rad/s); default
         :data:`UNIT_DECIMALS`.
+    missing : str or dict, optional
+        What a missing (nan) value means: a key of :data:`MISSING` for every column, or
+        ``{column: key}`` (columns as ``df`` names them, before ``headers``), with ``None``
+        as the key of the other columns. Missing values show as :data:`DASH` with their
+        meaning under the table; when they mean different things in one table, each
+        cell says its meaning in words (:data:`MISSING_SHORT`). A table that shows a
+        missing value must say what it means: ``ValueError`` otherwise.
 
     Identifiers in cells become words (:data:`WORDS`) and symbols in headers and
     cells become math (:func:`math_text`), typeset in the page.
     """
+    meaning = _missing_by_column(df, missing)
     if headers:
         df = df.rename(columns=headers)
+        meaning = {headers.get(c, c) if not isinstance(c, tuple) else c: k
+                   for c, k in meaning.items()}
     out = flat(df)
+    keys = _flat_keys(df, meaning)  # the meaning of a missing value, per column of out
+    shown = _say_what_is_missing(out, keys)
     base = _fmt(digits)
     fmts = []
     for c in out.columns:
@@ -285,9 +330,67 @@ def table(df: pd.DataFrame, digits: int = 4, headers: dict | None = None, captio
         raise ValueError(f"table columns must be unique after renaming, got {list(out.columns)}")
     sty = (out.style.hide(axis="index").format(dict(zip(out.columns, fmts)))
            .set_table_styles(_CSS).set_table_attributes('class="tex2jax_process"'))
-    if caption:
-        sty = sty.set_caption(math_text(words(caption), html=True))
+    note = f"{DASH}: {MISSING[next(iter(shown))]}" if len(shown) == 1 else ""
+    if caption or note:
+        text = math_text(words(caption), html=True) if caption else ""
+        if note:
+            text += ("<br>" if text else "") + f'<span class="table-note">{note}</span>'
+        sty = sty.set_caption(text)
     return sty
+
+
+def _missing_by_column(df, missing) -> dict:
+    """``{column of df: key of MISSING or None}`` from ``table``'s ``missing``."""
+    keys = [missing] if isinstance(missing, str) or missing is None else list(missing.values())
+    for k in keys:
+        if k is not None and k not in MISSING:
+            raise ValueError(f"missing must be one of {sorted(MISSING)} (or a dict of them), "
+                             f"got {k!r}")
+    if isinstance(missing, dict):
+        unknown = [c for c in missing if c not in df.columns and c not in (df.index.names or [])]
+        if unknown:
+            raise ValueError(f"missing names columns {unknown} that the table does not have")
+        return dict(missing)
+    return {c: missing for c in df.columns}
+
+
+def _flat_keys(df, meaning) -> list:
+    """The meaning key of each column of :func:`flat` ``df``: its index columns first (they
+    hold no missing values that need a meaning: None), then the data columns."""
+    n_index = 0
+    if not isinstance(df.index, pd.RangeIndex) or df.index.name is not None:
+        if any(n is not None for n in df.index.names):
+            n_index = df.index.nlevels
+    cols = [meaning.get(c, meaning.get(c[0]) if isinstance(c, tuple) else None) for c in df.columns]
+    return [None] * n_index + cols
+
+
+def _say_what_is_missing(out: pd.DataFrame, keys: list) -> set:
+    """The meanings of the missing values ``out`` shows (keys of :data:`MISSING`).
+
+    A row without a stable cycle (a missing value in a ``no_cycle`` column) has no edge,
+    band or margin either: its other missing values mean the same. When the table holds
+    missing values of more than one meaning, each such cell of ``out`` is replaced, in
+    place, by its meaning in words (:data:`MISSING_SHORT`). ``ValueError`` when a column
+    shows a missing value whose meaning the caller did not give.
+    """
+    miss = out.apply(lambda c: c.map(_is_missing)).to_numpy()
+    what = np.where(miss, np.array(keys, dtype=object)[None, :], None)
+    primary = [j for j, k in enumerate(keys) if k == "no_cycle"]
+    if primary:
+        rows = miss[:, primary].any(axis=1)
+        what[rows] = np.where(miss[rows], "no_cycle", None)
+    unsaid = sorted({str(out.columns[j]) for i, j in zip(*np.nonzero(miss)) if what[i, j] is None})
+    if unsaid:
+        raise ValueError(f"missing must say what a missing value means in columns {unsaid} "
+                         f"(one of {sorted(MISSING)})")
+    shown = {w for w in what[miss]}
+    if len(shown) > 1:
+        for i, j in zip(*np.nonzero(miss)):
+            if out.dtypes.iloc[j] != object:
+                out.isetitem(j, out.iloc[:, j].astype(object))
+            out.iat[i, j] = MISSING_SHORT[what[i, j]]
+    return shown
 
 
 def power_text(x: float) -> str:
