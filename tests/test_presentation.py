@@ -129,3 +129,88 @@ def test_merged_gains_show_one_value_per_gain():
     ext = g[g.model == "extended"].set_index("factor").omega_min
     assert ext[1.0] == 14.0901 and ext[2.0] == 11.63 and ext[16.0] == 11.42
     assert list(g.model)[0] == "fixed_hip"
+
+
+def _cells(sty) -> list:
+    return re.findall(r"<td[^>]*>([^<]*)</td>", sty.to_html())
+
+
+def test_a_missing_value_has_one_meaning_said_under_its_table():
+    """A table that shows a missing value says what it means (no stable cycle, no upper
+    edge, ...): with one meaning, a dash and a note under the table; with two, each cell
+    in words; a row without a stable cycle has no edge either; unsaid, a ValueError."""
+    df = pd.DataFrame({"model": ["fixed_hip", "fixed_ankle", "extended"],
+                       "omega_min": [15.4, np.nan, 14.0], "upper_edge": [25.1, np.nan, np.nan]})
+    with pytest.raises(ValueError, match="missing"):
+        tables.table(df)
+    with pytest.raises(ValueError, match="missing"):
+        tables.table(df, missing="no_stable")
+    both = tables.table(df, missing={"omega_min": "no_cycle", "upper_edge": "no_edge"})
+    cells = _cells(both)
+    assert cells[3:6] == ["fixed ankle", tables.MISSING_SHORT["no_cycle"], tables.MISSING_SHORT["no_cycle"]]
+    assert cells[8] == tables.MISSING_SHORT["no_edge"]
+    assert tables.DASH not in cells and "table-note" not in both.to_html()
+    one = tables.table(df.iloc[:2], missing={"omega_min": "no_cycle", "upper_edge": "no_edge"})
+    assert _cells(one)[3:6] == ["fixed ankle", tables.DASH, tables.DASH]
+    assert f"{tables.DASH}: {tables.MISSING['no_cycle']}" in one.to_html()
+    edge = tables.table(df.iloc[[0, 2]], missing={"omega_min": "no_cycle", "upper_edge": "no_edge"})
+    assert f"{tables.DASH}: {tables.MISSING['no_edge']}" in edge.to_html()
+    full = tables.table(df.iloc[[0]])  # nothing missing, nothing to say
+    assert "table-note" not in full.to_html()
+
+
+def _inside_legends(src: str) -> list:
+    """Offsets of the ``.legend(...)`` calls in ``src`` placed inside their axes (no
+    ``bbox_to_anchor`` among their arguments): such a legend may cover data."""
+    out = []
+    for m in re.finditer(r"\.legend\(", src):
+        depth, j = 1, m.end()
+        while depth and j < len(src):
+            depth += {"(": 1, ")": -1}.get(src[j], 0)
+            j += 1
+        if "bbox_to_anchor" not in src[m.end():j]:
+            out.append(m.start())
+    return out
+
+FIGURE_CHAPTERS = sorted(p.name for p in (ROOT / "book").glob("*.ipynb")
+                         if p.name != "15_disagreements.ipynb")
+"""The chapters whose figures this test reads (the disagreements chapter's are in rewrite
+and are added here when it lands)."""
+
+
+def test_legends_sit_outside_the_axes():
+    """Every legend of the shared plot functions and of the chapters' own figures is placed
+    outside the axes (``plots.legend_below`` or an explicit anchor), so it covers no data."""
+    found = []
+    for name in FIGURE_CHAPTERS:
+        nb = json.loads((ROOT / "book" / name).read_text())
+        for i, c in enumerate(nb["cells"]):
+            if c["cell_type"] == "code":
+                src = "".join(c["source"])
+                found += [f"{name} cell {i}: {src[k - 30:k + 40]!r}" for k in _inside_legends(src)]
+    src = (ROOT / "frontal" / "book" / "plots.py").read_text()
+    found += [f"plots.py line {src[:k].count(chr(10)) + 1}" for k in _inside_legends(src)]
+    assert not found, "legends inside the axes:\n" + "\n".join(found)
+
+
+def test_the_legend_check_finds_a_legend_inside_the_axes():
+    assert len(_inside_legends('ax.legend(fontsize=7); bx.legend(handles=[Patch(color="r")], '
+                               'loc="upper center", bbox_to_anchor=(0.5, 0))')) == 1
+
+
+def test_a_legend_below_does_not_overlap_its_axes():
+    fig, axs = plots.stacked(2, height=3.0)
+    for ax in axs:
+        for i in range(4):
+            ax.plot([0, 1], [i, i + 1], label=f"curve {i}")
+        ax.set_xlabel("x (m)")
+        plots.legend_below(ax, fontsize=7)
+    fig.tight_layout()
+    fig.canvas.draw()
+    r = fig.canvas.get_renderer()
+    for ax in axs:
+        leg, box = ax.get_legend().get_window_extent(r), ax.get_window_extent(r)
+        assert leg.y1 <= box.y0 + 1, (leg, box)  # under the axes, not on the data
+    low = axs[0].get_legend().get_window_extent(r)
+    assert low.y0 >= axs[1].get_tightbbox(r).y1 - 1  # and not on the next panel either
+    plt.close(fig)

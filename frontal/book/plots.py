@@ -58,10 +58,25 @@ CURVE_MARKERS = ("o", "s", "^", "D", "v", "P")
 """Markers that tell apart the curves of one model (drawn in its shades)."""
 
 
-def legend_below(ax, ncol=2, **kw):
-    """A legend under the axes, so that it never covers data."""
-    return ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=ncol,
+def legend_below(ax, *args, ncol=2, **kw):
+    """A legend under the axes, so that it never covers data (``args``: handles and
+    labels, as :meth:`matplotlib.axes.Axes.legend` takes them)."""
+    return ax.legend(*args, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=ncol,
                      frameon=False, **kw)
+
+
+PANEL_WIDTH = 6.4
+"""Width (in) of a figure of panels stacked one above the other: a phone shows it at
+about 60 % of its size, so that its labels stay legible."""
+
+
+def stacked(n, height=3.4, fig=None, **kw):
+    """``n`` axes stacked vertically in ``fig`` (a new figure :data:`PANEL_WIDTH` wide
+    when None): the book's layout for a figure of several panels."""
+    import matplotlib.pyplot as plt
+
+    fig = fig or plt.figure(figsize=(PANEL_WIDTH, height * n))
+    return fig, np.atleast_1d(fig.subplots(n, 1, **kw))
 
 
 def _segments(pts):
@@ -185,7 +200,7 @@ def neutral_length_figure(params, period=0.3, strides=2):
     axs[0].set_ylabel(r"neutral length $l_n$ (m)")
     axs[1].set_ylabel(r"$\dot l_n$ (m/s)")
     axs[1].set_xlabel("time t (s)")
-    axs[0].legend(fontsize=8, loc="lower right")
+    legend_below(axs[1], fontsize=8)
     axs[0].set_title(f"T = {period:g} s, $l_0$ = {params.leg_length:g} m, "
                      f"retraction {params.retraction_depth:.2f} m, {params.profile}")
     fig.tight_layout()
@@ -248,12 +263,9 @@ def sweep_plot(ax, df, x, xlabel, by="curve", y="omega_min", xscale=1.0, predict
 
 
 def model_panels(df, x, xlabel, by="curve", models=("fixed_hip", "fixed_ankle"),
-                 prediction=False, xscale=1.0, figsize=(10, 3.8), sharey=True):
-    """One :func:`sweep_plot` panel per model, side by side (paper Figs. 3, 5, 6)."""
-    import matplotlib.pyplot as plt
-
-    fig, axs = plt.subplots(1, len(models), figsize=figsize, sharey=sharey)
-    axs = np.atleast_1d(axs)
+                 prediction=False, xscale=1.0, height=4.2, sharey=True):
+    """One :func:`sweep_plot` panel per model, one above the other (paper Figs. 3, 5, 6)."""
+    fig, axs = stacked(len(models), height=height, sharey=sharey)
     for ax, (letter, m) in zip(axs, zip("abcdef", models)):
         sweep_plot(ax, df[df.model == m], x, xlabel, by=by, prediction=prediction,
                    xscale=xscale)
@@ -305,7 +317,7 @@ def animate(traj, frames=40, interval=60, figsize=(10.0, 5.0), dpi=80, zoom=True
         ax.set_aspect("equal")
         ax.set_xlabel("lateral position x (m)")
         ax.set_ylabel("height y (m)")
-        ax.legend(fontsize=8, loc="lower right")
+        legend_below(ax, fontsize=8)
         ax.set_title(f"{name}, t = {t[i]:.2f} s (true scale)", fontsize=10)
         if az is not None:
             az.cla()
@@ -318,7 +330,7 @@ def animate(traj, frames=40, interval=60, figsize=(10.0, 5.0), dpi=80, zoom=True
             az.set_xlabel("torso x (cm)")
             az.set_ylabel("torso y (cm)")
             az.grid(alpha=0.3)
-            az.legend(fontsize=8, loc="upper right")
+            legend_below(az, fontsize=8)
             az.set_title("torso, zoomed (axes not to scale)", fontsize=10)
         if not settled:
             # every frame has the same limits, ticks, labels and title sizes, so once a
@@ -371,7 +383,7 @@ def multiplier_plot(ax, branches, models=("fixed_hip", "fixed_ankle")):
     ax.set_xlabel(r"stride frequency $\omega_s$ (rad/s)")
     ax.set_ylabel(r"largest Floquet multiplier $|\mu|_{\max}$")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    legend_below(ax, fontsize=8)
     return ax
 
 
@@ -456,16 +468,13 @@ def edge_margin_figure(df, model="fixed_ankle", margin="stance_force_touchdown",
     (accepted orbits). Stable orbits solid, unstable dotted; the named edge is
     marked. Returns the figure.
     """
-    import matplotlib.pyplot as plt
-
     from ..analysis.margins import BY_NAME
 
     g = df[(df.model == model) & ((df.case == case) if case is not None else True)]
     g = g.sort_values("omega")
     edge = float(g.edge_omega.iloc[0])
     g = g[g.omega <= edge + window]
-    fig = fig or plt.figure(figsize=(8, 3.4))
-    ax1, ax2 = fig.subplots(1, 2, sharex=True)
+    fig, (ax1, ax2) = stacked(2, height=3.0, fig=fig, sharex=True)
     c = model_color(model)
     st_ = g.stable.astype(bool).to_numpy()
     mu = g.max_multiplier.to_numpy()
@@ -484,7 +493,7 @@ def edge_margin_figure(df, model="fixed_ankle", margin="stance_force_touchdown",
         ax.axvline(edge, color="C3", ls="--", lw=0.8)
         ax.set_xlabel(r"stride frequency $\omega_s$ (rad/s)")
         ax.grid(alpha=0.3)
-    ax1.legend(fontsize=7)
+    legend_below(ax1, fontsize=7)
     what = f"{kind}" + (f" ({event})" if isinstance(event, str) and event else "")
     shown = float(g.omega_min.iloc[0]) if "omega_min" in g else edge  # ω_s,min as every chapter
     fig.suptitle(f"{MODEL_LABELS.get(model, model)}, $w$ = {g.hip_width.iloc[0]:.2f} m: "
@@ -524,7 +533,7 @@ def band_figure(df, case, ax=None):
     ax.set_ylabel(r"largest $|\mu|$")
     ax.set_title(f"{case}: {g.bands.iloc[0]}", fontsize=8)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
+    legend_below(ax, fontsize=7)
     return ax
 
 
@@ -537,10 +546,7 @@ def liftoff_tangency_figure(df, fig=None):
     liftoff. The search's edge bracket is shaded; crosses mark where each
     side's cycle is lost. Returns the figure.
     """
-    import matplotlib.pyplot as plt
-
-    fig = fig or plt.figure(figsize=(10, 3.3))
-    axes = fig.subplots(1, 3, sharex=True)
+    fig, axes = stacked(3, height=2.8, fig=fig, sharex=True)
     colors = {"from above": "C0", "from below": "C1"}
     lo, hi = float(df.edge_low.iloc[0]), float(df.edge_high.iloc[0])
     for sheet, g in df.groupby("sheet", sort=False):
@@ -566,7 +572,7 @@ def liftoff_tangency_figure(df, fig=None):
         ax.set_xlabel(r"stride frequency $\omega_s$ (rad/s)")
         ax.grid(alpha=0.3)
         ax.set_title(f"({'abc'[k]})", fontsize=9, loc="left")
-    axes[0].legend(fontsize=6, loc="upper right")
+    legend_below(axes[0], fontsize=7)
     from matplotlib.ticker import MaxNLocator
 
     for ax in axes:
@@ -586,12 +592,9 @@ def sampling_figure(df, cases=None, fig=None):
     above the line at 1 a step is coarser than the branch's curves. Steps ending
     on an unstable orbit are pale. Returns the figure.
     """
-    import matplotlib.pyplot as plt
-
     st_ = df[df.row == "step"]
     keys = cases or list(dict.fromkeys(zip(st_.case, st_.model)))
-    fig = fig or plt.figure(figsize=(4.0 * len(keys), 3.2))
-    axes = np.atleast_1d(fig.subplots(1, len(keys), sharey=True))
+    fig, axes = stacked(len(keys), height=2.8, fig=fig, sharey=True)
     for k, (ax, (case, model)) in enumerate(zip(axes, keys)):
         g = st_[(st_.case == case) & (st_.model == model)]
         for refined, marker, c in ((False, "o", "C0"), (True, "x", "C1")):
@@ -614,8 +617,9 @@ def sampling_figure(df, cases=None, fig=None):
 
     for ax in axes:
         ax.xaxis.set_major_locator(MaxNLocator(5, prune="both"))
-    axes[0].set_ylabel("resolution ratio of the step")
-    axes[0].legend(fontsize=6, loc="lower left")
+    for ax in axes:
+        ax.set_ylabel("resolution ratio of the step")
+    legend_below(axes[-1], ncol=2, fontsize=7)
     fig.tight_layout()
     return fig
 
@@ -630,10 +634,7 @@ def c18_tolerance_figure(df, summary, fig=None):
     1 - extended / fixed hip, %) against rtol, with the paper's 10-20 % band. Returns
     the figure.
     """
-    import matplotlib.pyplot as plt
-
-    fig = fig or plt.figure(figsize=(9.0, 3.4))
-    ax, bx = fig.subplots(1, 2)
+    fig, (ax, bx) = stacked(2, height=3.6, fig=fig)
     ext = df[df.model == "extended"]
     for j, (name, g) in enumerate(ext.groupby("set", sort=False)):
         g = g.sort_values("rtol")
@@ -648,7 +649,7 @@ def c18_tolerance_figure(df, summary, fig=None):
     ax.set_xlabel("integrator rtol (atol = rtol / 100)")
     ax.set_ylabel(OMEGA_LABEL)
     ax.set_title("(a) extended model with stance PD, per set", fontsize=9, loc="left")
-    ax.legend(fontsize=6, ncol=2)
+    legend_below(ax, ncol=3, fontsize=7)
     ax.grid(alpha=0.3)
     s = summary.sort_values("rtol")
     bx.axhspan(10, 20, color="0.85", label="the paper's claim (10–20 %)")
@@ -659,7 +660,7 @@ def c18_tolerance_figure(df, summary, fig=None):
     bx.set_xlabel("integrator rtol (atol = rtol / 100)")
     bx.set_ylabel("extended below fixed hip (%)")
     bx.set_title("(b) claim C18's number", fontsize=9, loc="left")
-    bx.legend(fontsize=7)
+    legend_below(bx, fontsize=7)
     bx.grid(alpha=0.3)
     for a in (ax, bx):
         a.invert_xaxis()
