@@ -41,16 +41,16 @@ from .cache import (QUICK_DIR, ROOT, SCRATCH_DIR, _atomic_write_bytes, data_dir,
 CLAIMS = [
     ("C1", "mass", "ω_s,min falls as mass rises (50–100 kg), nonlinearly, in both simple models", "trend"),
     ("C2", "inertia", "torso roll inertia (r_g = 0.3 m) leaves ω_s,min nearly unchanged", "nearly identical"),
-    ("C3", "stiffness", "doubling k raises ω_s,min by about 30–40 % (6–20 kN/m), all models", "30–40 %"),
-    ("C4", "hip width", "fixed hip, ω_n = 11 rad/s: w 0.36 → 0.34 m raises ω_s,min 3 %; 0.54 → 0.52 m, 0.1 %", "3 %, 0.1 %"),
+    ("C3", "stiffness", "doubling $k$ raises ω_s,min by about 30–40 % (6–20 kN/m), all models", "30–40 %"),
+    ("C4", "hip width", "fixed hip, ω_n = 11 rad/s: $w$ 0.36 → 0.34 m raises ω_s,min 3 %; 0.54 → 0.52 m, 0.1 %", "3 %, 0.1 %"),
     ("C5", "hip width", "fixed hip, ω_n = 14 rad/s: the same reductions raise it 1 % and 0.04 %", "1 %, 0.04 %"),
     ("C6", "hip width", "fixed ankle: sensitive at narrow widths for low and high ω_n; at high ω_n wide hips need higher ω_s", "trend"),
     ("C7", "hip width", "a threshold width exists below which no stable cycle exists; larger for fixed hip than fixed ankle", "ordering"),
-    ("C8", "threshold", "fixed hip: √l_eq/ρ_min linear in ω_n, R² = 0.997, slope ≈ 0.5, intercept ≈ 0, so w_min ≈ 4√l_eq/ω_n", "eq. 3"),
-    ("C9", "leg length", "l0 (0.7–1.2 m) changes ω_s,min little; longer legs slightly higher", "trend"),
+    ("C8", "threshold", "fixed hip: √l_eq/ρ_min linear in ω_n, R² = 0.997, slope ≈ 0.5, intercept ≈ 0, so $w_{\\min} \\approx 4\\sqrt{l_{eq}}/\\omega_n$", "eq. 3"),
+    ("C9", "leg length", "leg length l0 (0.7–1.2 m) changes ω_s,min little; longer legs slightly higher", "trend"),
     ("C10", "natural frequency", "50 random models (Table I): ω_s,min linear in ω_n, R² = 0.99, narrow 95 % prediction band", "R² 0.99"),
-    ("C11", "natural frequency", "equal ω_n from different (m, k) gives identical ω_s,min (same l0, w)", "identical"),
-    ("C12", "prediction", "ω̂_s linear in √k̂, R² = 0.99, slope ≈ 1, intercept ≈ 1, so ω_s,min ≈ ω_n + ω_p", "eqs. 4–5"),
+    ("C11", "natural frequency", "equal ω_n from different $(m, k)$ gives identical ω_s,min (same l0, $w$)", "identical"),
+    ("C12", "prediction", "$\\hat\\omega_s$ linear in $\\sqrt{\\hat k}$, R² = 0.99, slope ≈ 1, intercept ≈ 1, so ω_s,min ≈ ω_n + ω_p", "eqs. 4–5"),
     ("C13", "prediction", "10 fresh random models: predicted vs computed differ by at most about 1 rad/s (0.16 Hz)", "≤ 1 rad/s"),
     ("C14", "extended", "five parameter sets: fixed ankle and fixed hip within 1 % of each other", "< 1 %"),
     ("C15", "extended", "the extended model's ω_s,min is close to both simple models'", "closely aligned"),
@@ -64,7 +64,7 @@ CLAIMS = [
 SHORT = {
     "C1": "ω_s,min falls with mass, nonlinearly",
     "C2": "torso roll inertia changes little",
-    "C3": "doubling k raises ω_s,min 30–40 %",
+    "C3": "doubling $k$ raises ω_s,min 30–40 %",
     "C4": "hip-width sensitivity at ω_n = 11 rad/s",
     "C5": "hip-width sensitivity at ω_n = 14 rad/s",
     "C6": "fixed ankle: sensitive at narrow hips",
@@ -121,12 +121,14 @@ def claims_list_markdown() -> str:
            "tests it. A claim is never dropped for disagreeing.", "",
            "This page is generated from `frontal.book.claims.CLAIMS` by",
            "`frontal.book.claims.claims_list_markdown()`; a test keeps the two equal.", ""]
+    from .tables import math_text
+
     titles = chapter_titles()
     for cid, section, text, paper in CLAIMS:
         ch = TESTED_IN[cid]
-        first = text[0].upper() if text[0].isascii() else text[0]
-        out += [f"({cid.lower()})=", f"## {cid}: {SHORT[cid]}", "",
-                f"{first}{text[1:]}.", "",
+        first = text[0].upper() if text[0].isascii() and text[0].isalpha() else text[0]
+        out += [f"({cid.lower()})=", f"## {cid}: {math_text(SHORT[cid])}", "",
+                f"{math_text(first + text[1:])}.", "",
                 f"- paper's figure: {paper}",
                 f"- paper's section: *{PAPER_SECTION[section]}*",
                 f"- tested in: {{ref}}`{titles.get(ch, ch)} <{anchor(cid)}>`", ""]
