@@ -12,7 +12,9 @@ A page fails on
 - a table, code block, image or displayed formula wider than the text column without a
   box that scrolls it, or cut by a box that hides its overflow; a page wider than the
   window;
-- an internal link to a page or an anchor that does not exist.
+- an internal link to a page or an anchor that does not exist;
+- at 1400 px, a table wider than the text column (one the reader would scroll sideways),
+  unless it sits in a dropdown or a box marked ``wide-table``.
 
 The book tested is ``$FRONTAL_BOOK_HTML`` when set, else ``_build/html`` when it is newer
 than every source (``make book`` writes it), else one built here into a temporary
@@ -179,6 +181,24 @@ async () => {
     if (!ok) out.overflow.push(`${el.tagName.toLowerCase()}.${el.className} (${Math.round(r.width)} px): ${why}: ` +
                                (el.textContent || el.getAttribute("src") || "").trim().slice(0, 60));
   }
+  // tables a reader must scroll sideways to read: wider than the text column, outside a
+  // dropdown (a <details> box) or a box marked "wide-table" that the reader opens or expects
+  out.scrolled = [];
+  for (const el of article.querySelectorAll("table")) {
+    if (!el.getClientRects().length) continue;
+    if (el.closest("details, .dropdown, .toggle-details, .wide-table")) continue;
+    // a table in a scroll box (or itself one: display block) is as wide as its content
+    let w = Math.max(el.getBoundingClientRect().width, el.scrollWidth);
+    for (let a = el.parentElement; a && a !== article; a = a.parentElement) {
+      const cs = getComputedStyle(a);
+      if (cs.overflowX === "auto" || cs.overflowX === "scroll") { w = Math.max(w, a.scrollWidth); break; }
+    }
+    if (w > col.width + 1) {
+      const cap = el.querySelector("caption");
+      out.scrolled.push(`${Math.round(w)} px in a ${Math.round(col.width)} px column: ` +
+                        ((cap && cap.textContent) || el.textContent || "").trim().slice(0, 80));
+    }
+  }
   out.pageWidth = [document.documentElement.scrollWidth, window.innerWidth];
   out.links = [...document.querySelectorAll("a[href]")].map(a => a.href);
   return out;
@@ -203,6 +223,8 @@ def _problems(result: dict, page: str, width: str) -> list[str]:
             bad.append(f"raw markup {raw!r}: …{text[max(0, i - 40):i + 60]}…")
     bad += [f"formula {m}" for m in result["math"]]
     bad += [f"overflow {o}" for o in result["overflow"]]
+    if width == "desktop":
+        bad += [f"table needs sideways scrolling: {t}" for t in result.get("scrolled", [])]
     sw, w = result["pageWidth"]
     if sw > w + 1:
         bad.append(f"page is {sw} px wide in a {w} px window")
@@ -260,6 +282,9 @@ def test_the_check_fails_on_what_it_looks_for():
               "overflow": ["table. (900 px): wider than the text column"], "pageWidth": [500, 390]}
     found = _problems(result, "p.html", "phone")
     assert len(found) == 5, found
+    wide = {**result, "scrolled": ["1100 px in a 820 px column: mass m (kg)"]}
+    assert len(_problems(wide, "p.html", "desktop")) == 6       # a table to scroll, at 1400 px
+    assert len(_problems(wide, "p.html", "phone")) == 5         # a phone scrolls tables
     clean = {"text": ["finance, Infinite, nano: 3.5 rad/s", "inflow"], "math": [], "overflow": [],
              "pageWidth": [390, 390]}
     assert _problems(clean, "p.html", "phone") == []
