@@ -382,3 +382,44 @@ def test_two_displays_of_one_value_agree_only_within_their_digits():
     assert _step(".2f", 15.456) == 0.005 and _step("", 1.0) == 0.0
     assert abs(15.456 - 15.46) <= _step(".2f", 15.46)       # one value, two precisions
     assert abs(15.449 - 15.46) > _step(".2f", 15.46)         # two values
+
+
+# --- a dash has one meaning -----------------------------------------------------
+DASH_PAGES_EXEMPT = {"book/15_disagreements.html"}
+"""Pages whose tables do not yet say what their dashes mean (the disagreements chapter is
+being rewritten; it joins the check when its tables give ``missing=``)."""
+
+
+def _unexplained_dashes(page_html: str) -> list:
+    """Captions (or first cells) of the tables of a page that show a "—" cell without the
+    note that says what it means (:data:`frontal.book.tables.MISSING`)."""
+    from bs4 import BeautifulSoup
+
+    from frontal.book.tables import DASH
+
+    bad = []
+    for t in BeautifulSoup(page_html, "html.parser").select("article table"):
+        if not any(td.get_text(strip=True) == DASH for td in t.find_all("td")):
+            continue
+        cap = t.find("caption")
+        if cap is None or cap.find(class_="table-note") is None:
+            bad.append((cap.get_text(" ", strip=True) if cap else t.get_text(" ", strip=True))[:80])
+    return bad
+
+
+def test_every_dash_in_a_table_says_what_it_means(book_html):
+    bad = []
+    for page in _pages():
+        if page in DASH_PAGES_EXEMPT:
+            continue
+        f = book_html / page
+        if f.exists():
+            bad += [f"{page}: {t}" for t in _unexplained_dashes(f.read_text(errors="replace"))]
+    assert not bad, "tables with a dash and no note on what it means:\n" + "\n".join(bad)
+
+
+def test_the_dash_check_flags_a_bare_dash():
+    page = ('<article><table><caption>x</caption><tr><td>—</td></tr></table>'
+            '<table><caption>y<br><span class="table-note">—: not computed</span></caption>'
+            '<tr><td>—</td></tr></table><table><tr><td>1</td></tr></table></article>')
+    assert _unexplained_dashes(page) == ["x"]

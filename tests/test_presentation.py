@@ -138,11 +138,12 @@ def _cells(sty) -> list:
 def test_a_missing_value_has_one_meaning_said_under_its_table():
     """A table that shows a missing value says what it means (no stable cycle, no upper
     edge, ...): with one meaning, a dash and a note under the table; with two, each cell
-    in words; a row without a stable cycle has no edge either; unsaid, a ValueError."""
+    in words; a row without a stable cycle has no edge either; unsaid, a warning."""
     df = pd.DataFrame({"model": ["fixed_hip", "fixed_ankle", "extended"],
                        "omega_min": [15.4, np.nan, 14.0], "upper_edge": [25.1, np.nan, np.nan]})
-    with pytest.raises(ValueError, match="missing"):
-        tables.table(df)
+    with pytest.warns(tables.MissingMeaningWarning, match="missing="):
+        bare = tables.table(df)
+    assert "table-note" not in bare.to_html()   # what the book's check of its tables flags
     with pytest.raises(ValueError, match="missing"):
         tables.table(df, missing="no_stable")
     both = tables.table(df, missing={"omega_min": "no_cycle", "upper_edge": "no_edge"})

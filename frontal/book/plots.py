@@ -424,7 +424,8 @@ def at_a_glance(branches, ledger, params, path=None):
 
     from ..analysis.predict import min_stride_frequency as eq5
 
-    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.8), gridspec_kw={"width_ratios": [1.5, 1]})
+    # one panel above the other, so that a phone shows the figure legible
+    fig, (a, b) = plt.subplots(2, 1, figsize=(PANEL_WIDTH, 10.5), gridspec_kw={"height_ratios": [1.2, 1]})
     multiplier_plot(a, branches)
     pred = float(eq5(params))
     a.axvline(pred, color=PAPER_COLOR, ls=":", lw=1.5, label=rf"paper eq. 5: $\omega_n+\omega_p$ = {pred:.2f} rad/s")
@@ -436,9 +437,9 @@ def at_a_glance(branches, ledger, params, path=None):
     legend_below(a, ncol=1, fontsize=7)
     lo, hi = a.get_ylim()
     a.set_ylim(max(lo, 0.0), min(hi, 1.6))
-    a.set_title(f"(a) stability against stride frequency: m = {params.mass:g} kg, "
-                f"k = {params.stiffness / 1e3:g} kN/m,\n$l_0$ = {params.leg_length:g} m, "
-                f"w = {params.hip_width:g} m (stable below the line at 1)", fontsize=10)
+    a.set_title(f"(a) stability against stride frequency: $m$ = {params.mass:g} kg, "
+                f"$k$ = {params.stiffness / 1e3:g} kN/m,\n$l_0$ = {params.leg_length:g} m, "
+                f"$w$ = {params.hip_width:g} m (stable below the line at 1)", fontsize=10)
     claims_panel(b, ledger)
     fig.tight_layout()
     if path is not None:

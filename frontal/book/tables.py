@@ -65,7 +65,7 @@ HEADERS = {
     "omega_min_first_band": "first band's lower edge (rad/s)",
     "omega_ref": "reference ω_s (rad/s)",
     "max_multiplier_ref": "largest multiplier |μ| at the reference ω_s",
-    "edge_kind": "kind of the lower edge",
+    "edge_kind": "what ends the band below",
     "edge_event": "the margin that vanishes there",
 }
 """Readable headers (with units) for the column names the studies use."""
@@ -304,7 +304,8 @@ def table(df: pd.DataFrame, digits: int = 4, headers: dict | None = None, captio
         as the key of the other columns. Missing values show as :data:`DASH` with their
         meaning under the table; when they mean different things in one table, each
         cell says its meaning in words (:data:`MISSING_SHORT`). A table that shows a
-        missing value must say what it means: ``ValueError`` otherwise.
+        missing value without saying what it means warns
+        (:class:`MissingMeaningWarning`); an unknown key is a ``ValueError``.
 
     Identifiers in cells become words (:data:`WORDS`) and symbols in headers and
     cells become math (:func:`math_text`), typeset in the page.
@@ -365,25 +366,35 @@ def _flat_keys(df, meaning) -> list:
     return [None] * n_index + cols
 
 
+class MissingMeaningWarning(UserWarning):
+    """A table shows a missing value without saying what it means."""
+
+
 def _say_what_is_missing(out: pd.DataFrame, keys: list) -> set:
     """The meanings of the missing values ``out`` shows (keys of :data:`MISSING`).
 
-    A row without a stable cycle (a missing value in a ``no_cycle`` column) has no edge,
-    band or margin either: its other missing values mean the same. When the table holds
+    A row without a stable cycle (a missing value in a ``no_cycle`` column) has no upper
+    edge or vanishing event either: its ``no_edge`` and ``not_applicable`` cells mean the same. When the table holds
     missing values of more than one meaning, each such cell of ``out`` is replaced, in
-    place, by its meaning in words (:data:`MISSING_SHORT`). ``ValueError`` when a column
-    shows a missing value whose meaning the caller did not give.
+    place, by its meaning in words (:data:`MISSING_SHORT`). A column that shows a missing
+    value whose meaning the caller did not give: :class:`MissingMeaningWarning`, and the
+    table shows bare dashes.
     """
     miss = out.apply(lambda c: c.map(_is_missing)).to_numpy()
     what = np.where(miss, np.array(keys, dtype=object)[None, :], None)
     primary = [j for j, k in enumerate(keys) if k == "no_cycle"]
-    if primary:
+    if primary:  # an edge or an event of a search that found no cycle: none either
         rows = miss[:, primary].any(axis=1)
-        what[rows] = np.where(miss[rows], "no_cycle", None)
+        dependent = np.isin(what, ("no_edge", "not_applicable")) & rows[:, None]
+        what[dependent] = "no_cycle"
     unsaid = sorted({str(out.columns[j]) for i, j in zip(*np.nonzero(miss)) if what[i, j] is None})
     if unsaid:
-        raise ValueError(f"missing must say what a missing value means in columns {unsaid} "
-                         f"(one of {sorted(MISSING)})")
+        import warnings
+
+        warnings.warn(f"the table shows missing values in columns {unsaid} without saying what "
+                      f"they mean: give missing= (one of {sorted(MISSING)})", MissingMeaningWarning,
+                      stacklevel=3)
+        return set()  # dashes without a note: the book's check of its tables flags them
     shown = {w for w in what[miss]}
     if len(shown) > 1:
         for i, j in zip(*np.nonzero(miss)):
