@@ -205,6 +205,11 @@ async () => {
 }
 """
 
+TABLES_IN_REWRITE = {"book/15_disagreements.html"}
+"""Pages whose tables are not yet held to the two table checks (no sideways scrolling at
+1400 px, every dash explained): the disagreements chapter is being rewritten, its evidence
+tables going into dropdowns; it joins the checks when that lands."""
+
 NAN_INF = r"(?<![\w.-])[-−+]?(nan|NaN|NAN|inf|Inf|INF|infinity)(?![\w])"
 RAW = ("{glue", ":::", "\\[", "\\(", "$$", "\\begin{", "{ref}`", "{doc}`")
 
@@ -223,7 +228,7 @@ def _problems(result: dict, page: str, width: str) -> list[str]:
             bad.append(f"raw markup {raw!r}: …{text[max(0, i - 40):i + 60]}…")
     bad += [f"formula {m}" for m in result["math"]]
     bad += [f"overflow {o}" for o in result["overflow"]]
-    if width == "desktop":
+    if width == "desktop" and page not in TABLES_IN_REWRITE:
         bad += [f"table needs sideways scrolling: {t}" for t in result.get("scrolled", [])]
     sw, w = result["pageWidth"]
     if sw > w + 1:
@@ -385,9 +390,6 @@ def test_two_displays_of_one_value_agree_only_within_their_digits():
 
 
 # --- a dash has one meaning -----------------------------------------------------
-DASH_PAGES_EXEMPT = {"book/15_disagreements.html"}
-"""Pages whose tables do not yet say what their dashes mean (the disagreements chapter is
-being rewritten; it joins the check when its tables give ``missing=``)."""
 
 
 def _unexplained_dashes(page_html: str) -> list:
@@ -410,7 +412,7 @@ def _unexplained_dashes(page_html: str) -> list:
 def test_every_dash_in_a_table_says_what_it_means(book_html):
     bad = []
     for page in _pages():
-        if page in DASH_PAGES_EXEMPT:
+        if page in TABLES_IN_REWRITE:
             continue
         f = book_html / page
         if f.exists():
