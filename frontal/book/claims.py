@@ -573,8 +573,10 @@ def summary(df: pd.DataFrame | None = None, quick: bool = False, directory=None)
     led = ledger(quick, directory) if df is None else df
     groups = {v: led[led.verdict == v] for v in VERDICTS}
 
+    from .tables import math_text
+
     def names(g):
-        return "; ".join(f"{r.id} ({SHORT.get(r.id, r.claim)})" for r in g.itertuples())
+        return "; ".join(f"{r.id} ({math_text(SHORT.get(r.id, r.claim))})" for r in g.itertuples())
 
     n = len(led)
     parts = [f"Of the paper's {n} claims, {len(groups['reproduced'])} are reproduced, "
