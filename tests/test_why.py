@@ -281,3 +281,127 @@ def test_recorded_why_sentences_still_hold():
 def test_a_quick_run_drops_a_sentence_its_grid_does_not_bear_out():
     assert W.stated("above", strict=False, above=False) is None
     assert str(W.stated("above", strict=False, above=True)) == "above"
+
+
+# ---------------------------------------------------------------- the six sentences' checks
+# Each of the chapter's own why sentences for C1, C2, C6, C9, C15 and C18 states
+# directions and comparisons; these are computed by the *_numbers helpers. Each check
+# holds on data built like the committed studies and fails when the data flip.
+def _mass_curve(curve, ys, kinds):
+    return pd.DataFrame({"model": "fixed_ankle", "curve": curve, "mass": [50, 60, 70, 80, 90],
+                         "omega_min": ys, "edge_kind": kinds})
+
+
+def test_c1_checks_follow_the_mass_curves():
+    smooth = _mass_curve("a", [20.0, 17.0, 15.0, 13.8, 13.2], ["flip"] * 5)
+    jump = _mass_curve("b", [16.0, 15.5, 15.1, 7.3, 7.1], ["flip"] * 3 + ["grazing"] * 2)
+    n = W.mass_numbers(pd.concat([smooth, jump]))
+    assert n["n_curves"] == 2 and n["n_rough"] == 1 and n["jump_max"] > 50
+    assert all(n["checks"].values())
+    # a rising curve breaks "every curve falls"
+    rising = _mass_curve("c", [10.0, 11.0, 12.5, 14.5, 17.0], ["flip"] * 5)
+    assert not W.mass_numbers(pd.concat([smooth, jump, rising]))["checks"]["every_curve_falls"]
+    # a jump inside one kind of edge breaks "jumps where the edge changes"
+    same_edge = jump.assign(edge_kind="flip")
+    assert not W.mass_numbers(same_edge)["checks"]["rough_curves_jump_at_an_edge_change"]
+
+
+def _inertia(model, w, without, with_, k_without, k_with):
+    masses = [50, 75, 100]
+    a = pd.DataFrame({"model": model, "hip_width": w, "gyration_radius": 0.0, "mass": masses,
+                      "omega_min": without, "edge_kind": k_without})
+    b = a.assign(gyration_radius=0.3, omega_min=with_, edge_kind=k_with)
+    return pd.concat([a, b])
+
+
+def test_c2_checks_follow_the_inertia_rows():
+    fh = _inertia("fixed_hip", 0.54, [16.0, 15.0, 14.0], [16.001, 15.0, 14.002], "flip", "flip")
+    fa = _inertia("fixed_ankle", 0.36, [15.0, 15.1, 14.0], [15.0, 7.8, 7.5], "flip", "grazing")
+    n = W.inertia_numbers(pd.concat([fh, fa]))
+    assert n["fixed_hip_max"] < 0.1 and n["fixed_ankle_max"] > 40
+    assert all(n["checks"].values())
+    # the fixed hip moving by 10 % breaks the first; a flip-to-flip move breaks the third
+    fh_moves = _inertia("fixed_hip", 0.54, [16.0, 15.0, 14.0], [17.6, 15.0, 14.0], "flip", "flip")
+    c = W.inertia_numbers(pd.concat([fh_moves, fa]))["checks"]
+    assert not c["fixed_hip_within_small"] and not c["large_changes_not_at_a_flip"]
+    fa_still = _inertia("fixed_ankle", 0.36, [15.0, 15.1, 14.0], [15.0, 15.1, 14.1], "flip", "flip")
+    assert not W.inertia_numbers(pd.concat([fh, fa_still]))["checks"]["fixed_ankle_beyond_small"]
+
+
+def _widths(wn, slope):
+    w = np.arange(0.30, 0.551, 0.05)
+    return pd.DataFrame({"model": "fixed_ankle", "omega_n_target": wn, "hip_width": w,
+                         "omega_min": 12.0 + slope * (w - 0.3), "edge_kind": "flip"})
+
+
+def test_c6_checks_follow_the_wide_hip_slopes():
+    n = W.fixed_ankle_width_numbers(pd.concat([_widths(11.0, 20.0), _widths(14.0, 48.0)]))
+    assert n["slope_low"] == pytest.approx(20.0) and n["slope_high"] == pytest.approx(48.0)
+    assert all(n["checks"].values())
+    # the paper's picture (wide hips need more only at the higher omega_n) breaks the first
+    c = W.fixed_ankle_width_numbers(pd.concat([_widths(11.0, -5.0), _widths(14.0, 48.0)]))["checks"]
+    assert not c["wide_hips_need_more_at_every_omega_n"] and c["steeper_at_the_higher_omega_n"]
+    c = W.fixed_ankle_width_numbers(pd.concat([_widths(11.0, 48.0), _widths(14.0, 20.0)]))["checks"]
+    assert not c["steeper_at_the_higher_omega_n"]
+
+
+def _legs(curve, ys, kinds, model="fixed_hip"):
+    return pd.DataFrame({"model": model, "curve": curve, "leg_length": [0.7, 0.8, 0.9, 1.0, 1.1],
+                         "omega_min": ys, "edge_kind": kinds})
+
+
+def test_c9_checks_follow_the_leg_length_curves():
+    a = _legs("a", [14.0, 14.1, 14.2, 14.3, 14.4], ["flip"] * 5)
+    b = _legs("b", [14.0, 14.2, 14.3, 14.4, 14.5], ["flip"] * 5)
+    jump = _legs("c", [7.0, 7.2, 7.3, 14.6, 14.8], ["grazing"] * 3 + ["flip"] * 2, "fixed_ankle")
+    n = W.leg_length_numbers(pd.concat([a, b, jump]))
+    assert n["n_rising"] == 3 and n["n_large"] == 1 and n["variation_max"] > 50
+    assert all(n["checks"].values())
+    # a large variation along a flip edge breaks the third; falling curves break the first
+    c = W.leg_length_numbers(pd.concat([a, b, jump.assign(edge_kind="flip")]))["checks"]
+    assert not c["large_variations_not_at_a_flip"]
+    fall = lambda df: df.assign(omega_min=df.omega_min.to_numpy()[::-1])
+    c = W.leg_length_numbers(pd.concat([fall(a), fall(b), jump]))["checks"]
+    assert not c["most_curves_rise"]
+    assert not W.leg_length_numbers(pd.concat([a, b]))["checks"]["some_curve_varies_much"]
+
+
+def _compare(values, kinds):
+    rows = [{"set": s, "model": m, "omega_min": v, "edge_kind": kinds[s][j]}
+            for s, vs in values.items() for j, (m, v) in
+            enumerate(zip(("fixed_hip", "fixed_ankle", "extended"), vs))]
+    return pd.DataFrame(rows)
+
+
+def test_c15_checks_follow_the_passive_comparison():
+    vals = {"benchmark": (15.4, 14.6, 14.3), "heavy_stiff": (16.7, 16.0, 19.3)}
+    kinds = {"benchmark": ("flip",) * 3, "heavy_stiff": ("flip", "flip", "grazing")}
+    n = W.extended_numbers(_compare(vals, kinds))
+    assert n["gap_set"] == "heavy_stiff" and n["gap_model"] == "fixed_ankle"
+    assert n["gap_max"] == pytest.approx(100 * (19.3 / 16.0 - 1))
+    assert all(n["checks"].values())
+    same = {"benchmark": ("flip",) * 3, "heavy_stiff": ("flip",) * 3}
+    assert not W.extended_numbers(_compare(vals, same))["checks"]["largest_gap_where_edges_differ"]
+    close = {"benchmark": (15.4, 15.3, 15.2), "heavy_stiff": (16.7, 16.6, 16.5)}
+    assert not W.extended_numbers(_compare(close, kinds))["checks"]["largest_gap_beyond_5_pct"]
+
+
+def test_c18_checks_follow_the_controlled_comparison():
+    kinds = {s: ("flip",) * 3 for s in ("a", "b", "c")}
+    passive = _compare({"a": (15.0, 14.5, 14.5), "b": (12.0, 10.0, 11.5), "c": (17.0, 19.0, 16.0)},
+                       kinds)
+    active = _compare({"a": (14.7, 14.4, 13.6), "b": (11.6, 9.8, 8.8), "c": (17.0, 18.9, 25.0)},
+                      kinds)
+    n = W.extended_active_numbers(passive, active)
+    assert n["above"] == ["c"] and -15 < n["gap_median"] < 0
+    assert all(n["checks"].values())
+    # a median 20 % below the fixed hip (beyond the paper's 15 %) breaks the first
+    far = _compare({"a": (14.7, 14.4, 11.0), "b": (11.6, 9.8, 8.8), "c": (17.0, 18.9, 25.0)}, kinds)
+    assert not W.extended_active_numbers(passive, far)["checks"][
+        "median_below_the_fixed_hip_short_of_15"]
+    # PDs that lower the fixed hip more than the extended model break the second
+    weak = _compare({"a": (13.0, 14.4, 14.4), "b": (10.0, 9.8, 11.4), "c": (15.0, 18.9, 15.9)}, kinds)
+    assert not W.extended_active_numbers(passive, weak)["checks"]["pds_lower_extended_more"]
+    # no set where the controlled extended model lies above the fixed hip breaks the third
+    below = _compare({"a": (14.7, 14.4, 13.6), "b": (11.6, 9.8, 8.8), "c": (17.0, 18.9, 16.5)}, kinds)
+    assert not W.extended_active_numbers(passive, below)["checks"]["some_set_above_the_fixed_hip"]

@@ -1242,6 +1242,158 @@ def why_mass(df: pd.DataFrame) -> str:
             "along a curve, ω_s,min jumps instead of bending.")
 
 
+# ---------------------------------------------------------------------------
+# the numbers behind the chapter's own why sentences (C1, C2, C6, C9, C15, C18):
+# each returns the numbers a sentence quotes and ``checks``, the directions and
+# comparisons it states, for :func:`stated`
+# ---------------------------------------------------------------------------
+def mass_numbers(df: pd.DataFrame) -> dict:
+    """C1: how many mass curves fall, and the jump of each curve that is not smooth.
+
+    A curve is smooth when it decreases with a significant quadratic term
+    (p < 0.05). ``jump_max`` is the largest relative jump (%) between
+    neighbouring masses among the other curves; the checks state that every curve
+    falls, and that each curve that is not smooth jumps where the kind of edge
+    ending its band changes.
+    """
+    n = n_dec = 0
+    rough = []
+    for (m, cv), g in df.groupby(["model", "curve"]):
+        g2 = g.dropna(subset=["omega_min"]).sort_values("mass")
+        if len(g2) < 3:
+            continue
+        n += 1
+        dec = bool(np.all(np.diff(g2.omega_min) < 0))
+        n_dec += dec
+        p = C._quadratic_p(g2.mass.to_numpy(), g2.omega_min.to_numpy())
+        if not (dec and np.isfinite(p) and p < 0.05):
+            rough.append({"model": m, "curve": cv, **largest_step(g, "mass")})
+    big = max(rough, key=lambda r: r.get("rel", 0.0)) if rough else {}
+    return {"n_curves": n, "n_decreasing": n_dec, "n_rough": len(rough),
+            "rough_models": sorted({r["model"] for r in rough}),
+            "jump_max": float(big.get("rel", np.nan)), "jump": big,
+            "checks": {"every_curve_falls": n > 0 and n_dec == n,
+                       "rough_curves_jump_at_an_edge_change": bool(rough) and all(
+                           r.get("k0") != r.get("k1") for r in rough)}}
+
+
+def inertia_numbers(df: pd.DataFrame, small_pct: float = 2.0) -> dict:
+    """C2: the largest change of ω_s,min (%) with the torso inertia, per model and width,
+    and the edge kinds of the rows that move by more than ``small_pct``."""
+    per = {}
+    for (m, w), g in df.groupby(["model", "hip_width"]):
+        a = g[g.gyration_radius == 0].set_index("mass")
+        b = g[g.gyration_radius > 0].set_index("mass")
+        ch = (100 * (b.omega_min / a.omega_min - 1)).dropna()
+        if not len(ch):
+            continue
+        ka = edge_kind(a.reset_index()).set_axis(a.index)
+        kb = edge_kind(b.reset_index()).set_axis(b.index)
+        big = ch[ch.abs() > small_pct].index
+        per[(m, float(w))] = {"max_pct": float(ch.abs().max()),
+                              "big_not_flip": all(ka[x] != "flip" or kb[x] != "flip" for x in big)}
+    fh = [v["max_pct"] for (m, _), v in per.items() if m == "fixed_hip"]
+    fa = [v["max_pct"] for (m, _), v in per.items() if m == "fixed_ankle"]
+    fh_max = max(fh) if fh else float("nan")
+    fa_max = max(fa) if fa else float("nan")
+    return {"per": per, "fixed_hip_max": fh_max, "fixed_ankle_max": fa_max,
+            "checks": {"fixed_hip_within_small": bool(fh) and fh_max <= small_pct,
+                       "fixed_ankle_beyond_small": bool(fa) and fa_max > small_pct,
+                       "large_changes_not_at_a_flip": all(v["big_not_flip"] for v in per.values())}}
+
+
+def fixed_ankle_width_numbers(df: pd.DataFrame, wide: float = 0.1) -> dict:
+    """C6: the fixed ankle's slope of ω_s,min over the widest ``wide`` m of the hip-width
+    sweep (rad/s per m) at each natural frequency."""
+    a = df[df.model == "fixed_ankle"]
+    slopes = {}
+    for wn, g in a.groupby("omega_n_target"):
+        g = g.dropna(subset=["omega_min"]).sort_values("hip_width")
+        w = g[g.hip_width >= g.hip_width.max() - wide - 1e-9]
+        if len(w) >= 2:
+            slopes[float(wn)] = float(np.polyfit(w.hip_width, w.omega_min, 1)[0])
+    lo, hi = (min(slopes), max(slopes)) if slopes else (np.nan, np.nan)
+    return {"slopes": slopes, "omega_n_low": lo, "omega_n_high": hi,
+            "slope_low": slopes.get(lo, np.nan), "slope_high": slopes.get(hi, np.nan),
+            "checks": {"wide_hips_need_more_at_every_omega_n": len(slopes) >= 2 and all(
+                           v > 0 for v in slopes.values()),
+                       "steeper_at_the_higher_omega_n": len(slopes) >= 2 and
+                       slopes[hi] > slopes[lo]}}
+
+
+def leg_length_numbers(df: pd.DataFrame, large_pct: float = 10.0) -> dict:
+    """C9: per curve of the leg-length sweep, the variation of ω_s,min (% of its mean) and
+    the sign of its linear slope; the checks state that most curves rise with l0 and that
+    every curve varying by more than ``large_pct`` has rows whose band does not end at a flip."""
+    rows = []
+    for (m, cv), g in df.groupby(["model", "curve"]):
+        g2 = g.dropna(subset=["omega_min"])
+        if len(g2) < 3:
+            continue
+        var = float(100 * (g2.omega_min.max() - g2.omega_min.min()) / g2.omega_min.mean())
+        slope = float(np.polyfit(g2.leg_length, g2.omega_min, 1)[0])
+        rows.append({"model": m, "curve": cv, "variation": var, "slope": slope,
+                     "all_flip": bool((edge_kind(g) == "flip").all()),
+                     "step": largest_step(g, "leg_length")})
+    n = len(rows)
+    n_rise = sum(r["slope"] > 0 for r in rows)
+    big = [r for r in rows if r["variation"] > large_pct]
+    top = max(rows, key=lambda r: r["variation"]) if rows else {}
+    return {"n_curves": n, "n_rising": n_rise, "n_large": len(big),
+            "variation_max": float(top.get("variation", np.nan)), "top": top,
+            "flip_variation_max": max((r["variation"] for r in rows if r["all_flip"]),
+                                      default=float("nan")),
+            "checks": {"most_curves_rise": n > 0 and 2 * n_rise > n,
+                       "some_curve_varies_much": bool(big),
+                       "large_variations_not_at_a_flip": all(not r["all_flip"] for r in big)}}
+
+
+def extended_numbers(passive: pd.DataFrame, far_pct: float = 5.0) -> dict:
+    """C15: the extended model's distance (%) from each simple model per set (passive), the
+    largest one and the edge kinds there, and the sets without a stable extended cycle."""
+    p = passive.assign(kind=edge_kind(passive))
+    k = p.pivot_table(index="set", columns="model", values="kind", aggfunc="first")
+    w = p.pivot_table(index="set", columns="model", values="omega_min")
+    gaps = []
+    for ref in ("fixed_hip", "fixed_ankle"):
+        rel = 100 * (w.extended / w[ref] - 1)
+        gaps += [(abs(float(v)), st, ref) for st, v in rel.dropna().items()]
+    missing = [st for st in w.index if not np.isfinite(w.extended.get(st, np.nan))]
+    g_, st, ref = max(gaps) if gaps else (np.nan, "", "")
+    nearest = {st_: min(a for a, s_, _ in gaps if s_ == st_) for _, st_, _ in gaps}
+    return {"gap_max": g_, "gap_set": st, "gap_model": ref,
+            "gap_edges": (k.extended.get(st, ""), k[ref].get(st, "") if ref else ""),
+            "nearest_max": max(nearest.values()) if nearest else np.nan,
+            "n_sets": len(nearest), "missing": missing,
+            "checks": {"largest_gap_beyond_5_pct": bool(gaps) and g_ > far_pct,
+                       "largest_gap_where_edges_differ": bool(gaps) and
+                       k.extended.get(st) != k[ref].get(st)}}
+
+
+def extended_active_numbers(passive: pd.DataFrame, active: pd.DataFrame) -> dict:
+    """C18: with the stance PDs, the extended model's distance (%) from the controlled fixed
+    hip per set (negative: below) and its median, the PDs' change of each model (%), and the
+    sets where the controlled extended model lies above the controlled fixed hip."""
+    pa = passive.pivot_table(index="set", columns="model", values="omega_min")
+    ac = active.pivot_table(index="set", columns="model", values="omega_min")
+    a_rel = (100 * (ac.extended / ac.fixed_hip - 1)).dropna()
+    ch = (100 * (ac / pa - 1))
+    ext_ch, fh_ch = ch.extended.dropna(), ch.fixed_hip.dropna()
+    above = list(a_rel[a_rel > 0].index)
+    med = float(a_rel.median()) if len(a_rel) else np.nan
+    return {"gap": a_rel, "gap_median": med, "above": above,
+            "above_max": float(a_rel.max()) if len(a_rel) else np.nan,
+            "ext_change": ext_ch, "fixed_hip_change": fh_ch,
+            "ext_change_min": float(ext_ch.min()) if len(ext_ch) else np.nan,
+            "ext_change_max": float(ext_ch.max()) if len(ext_ch) else np.nan,
+            "fixed_hip_change_min": float(fh_ch.min()) if len(fh_ch) else np.nan,
+            "fixed_hip_change_max": float(fh_ch.max()) if len(fh_ch) else np.nan,
+            "checks": {"median_below_the_fixed_hip_short_of_15": -15.0 < med < 0.0,
+                       "pds_lower_extended_more": len(ext_ch) > 0 and
+                       float(ext_ch.median()) < float(fh_ch.median()),
+                       "some_set_above_the_fixed_hip": bool(above)}}
+
+
 class Statement(str):
     """A why sentence written in the chapter, with the comparisons it states
     (``checks``: name -> whether it holds for the data)."""
@@ -1303,5 +1455,7 @@ def why_rows(ledger: pd.DataFrame, texts: dict, said: dict | None = None) -> lis
 __all__ = ["edge_kind", "kinds_text", "gravity_torque", "torque_balance", "far_gain_study",
            "gain_for_change", "eq5_decomposition", "width_pairs_by_threshold", "rise_at_ratio",
            "inverse_study", "inverse_summary", "threshold_by_convention", "residual", "why_rows",
-           "stated", "merged_gains",
+           "stated", "merged_gains", "mass_numbers", "inertia_numbers",
+           "fixed_ankle_width_numbers", "leg_length_numbers", "extended_numbers",
+           "extended_active_numbers",
            "FEATURES", "CONVENTION_LEVELS", "SECTIONS", "CHAPTER"]
