@@ -42,9 +42,10 @@ CHAPTER = "15_disagreements"
 
 SECTIONS = {
     "width": "why-width", "threshold": "why-threshold", "eq5": "why-eq5",
-    "sweeps": "why-sweeps", "models": "why-models", "ankle_pd": "why-ankle-pd",
-    "hip_pd": "why-hip-pd", "extended_pd": "why-extended-pd", "gains": "why-gains",
-    "inverse": "why-inverse",
+    "fixed_ankle_width": "why-fixed-ankle-width", "stiffness": "why-stiffness",
+    "sweeps": "why-sweeps", "models": "why-models", "stance_pd": "why-stance-pd",
+    "ankle_pd": "why-stance-pd", "hip_pd": "why-stance-pd", "gains": "why-stance-pd",
+    "extended_pd": "why-extended-pd", "inverse": "why-inverse",
 }
 """MyST labels of the chapter's sections (the anchors of the ``why`` links)."""
 
