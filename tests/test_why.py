@@ -405,3 +405,17 @@ def test_c18_checks_follow_the_controlled_comparison():
     # no set where the controlled extended model lies above the fixed hip breaks the third
     below = _compare({"a": (14.7, 14.4, 13.6), "b": (11.6, 9.8, 8.8), "c": (17.0, 18.9, 16.5)}, kinds)
     assert not W.extended_active_numbers(passive, below)["checks"]["some_set_above_the_fixed_hip"]
+
+
+def test_every_disagreeing_claim_has_a_written_sentence():
+    """The why column holds, for every "not" or "partly" verdict of the committed ledger, a
+    sentence the chapter wrote with the comparisons it states (the generated account is
+    its evidence), never the generated account in its place."""
+    led = claims.ledger().set_index("id")
+    w = claims.load_why().set_index("id")
+    off = [c for c in led.index if led.verdict[c] in ("not", "partly")]
+    assert off
+    for cid in off:
+        assert cid in w.index, f"{cid}: no why sentence"
+        assert w.evidence[cid], f"{cid}: the generated account stands in for a written sentence"
+        assert w.checks[cid] and "fails" not in w.checks[cid], f"{cid}: {w.checks[cid]}"
