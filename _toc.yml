@@ -15,18 +15,12 @@ parts:
   - file: book/06_leg_length
   - file: book/07_natural_frequency
   - file: book/08_prediction
-- caption: "Beyond the paper: the conventions it leaves open"
-  numbered: true
-  chapters:
-  - file: book/09_open_questions
-- caption: "The paper, continued: extended model and active control"
-  numbered: true
-  chapters:
-  - file: book/10_extended
-  - file: book/11_active
+  - file: book/09_extended
+  - file: book/10_active
 - caption: Beyond the paper
   numbered: true
   chapters:
+  - file: book/11_open_questions
   - file: book/12_stability_maps
   - file: book/13_design
   - file: book/14_edges

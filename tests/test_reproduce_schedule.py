@@ -19,15 +19,15 @@ def test_dependencies_follow_the_caches_the_chapters_read():
     chs = [c.stem for c in R.chapters() if c.suffix == ".ipynb"]
     # the introduction assembles the ledger: after every other chapter
     assert deps[chs[0]] == set(chs[1:])
-    # chapter 8 reads chapter 7's cohort; chapter 11 reads chapter 10's passive comparison
+    # chapter 8 reads chapter 7's cohort; chapter 10 reads chapter 9's passive comparison
     assert "07_natural_frequency" in deps["08_prediction"]
-    assert "10_extended" in deps["11_active"]
+    assert "09_extended" in deps["10_active"]
     # chapter 15 explains every claim of the ledger: after every chapter that records one
     recorders = {c.stem for c in R.chapters() if c.suffix == ".ipynb"
                  and "claims.record(" in R._code(c)}
     assert recorders and recorders <= deps["15_disagreements"] | {"15_disagreements"}
     # chapter 14 counts the edge kinds of every cached study
-    assert {"03_mass_inertia", "09_open_questions", "13_design"} <= deps["14_edges"]
+    assert {"03_mass_inertia", "11_open_questions", "13_design"} <= deps["14_edges"]
     # a chapter that only produces waits for nobody
     assert deps["02_models"] == set()
 

@@ -331,7 +331,7 @@ def _sampling(key):
 
 
 def _c18_tolerance(key):
-    """Two rows (the first and the middle) searched again at their tolerance (chapter 11)."""
+    """Two rows (the first and the middle) searched again at their tolerance (chapter 10)."""
     from frontal.book.studies_compare import _c18_point
 
     df, _ = _table(key)
@@ -373,7 +373,7 @@ def _bounce_width(key):
 
 
 def _stance_friction(key):
-    """One stance (the first set and control in the table) computed again (chapter 10): the
+    """One stance (the first set and control in the table) computed again (chapter 9): the
     numbers the book shows from it (how long before liftoff and after touchdown the needed
     coefficient exceeds 1, its median) agree. The recorded points themselves may sit 1e-7 s
     apart, since the orbit is solved to the map's noise, not bit for bit."""

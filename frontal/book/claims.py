@@ -100,8 +100,8 @@ TESTED_IN = {
     "C4": "05_hip_width", "C5": "05_hip_width", "C6": "05_hip_width", "C7": "05_hip_width",
     "C8": "05_hip_width", "C9": "06_leg_length", "C10": "07_natural_frequency",
     "C11": "07_natural_frequency", "C12": "08_prediction", "C13": "08_prediction",
-    "C14": "10_extended", "C15": "10_extended", "C16": "11_active", "C17": "11_active",
-    "C18": "11_active", "C19": "11_active",
+    "C14": "09_extended", "C15": "09_extended", "C16": "10_active", "C17": "10_active",
+    "C18": "10_active", "C19": "10_active",
 }
 """The chapter (notebook stem) whose section ``claim-cN`` tests each claim."""
 
@@ -655,7 +655,7 @@ def row(cid, ours, difference, verdict, criterion, paper=None) -> dict:
     """One ledger row for :func:`record` (``paper`` defaults to the paper's figure in :data:`CLAIMS`).
 
     For example, a chapter on the extended model records
-    ``claims.record([claims.row("C15", "...", "...", "partly", "...")], "10_extended", quick=quick)``.
+    ``claims.record([claims.row("C15", "...", "...", "partly", "...")], "09_extended", quick=quick)``.
     """
     if verdict not in VERDICTS:
         raise ValueError(f"verdict must be one of {VERDICTS}, got {verdict!r}")

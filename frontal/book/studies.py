@@ -282,7 +282,7 @@ def same_natural_frequency(base: ModelParams, omega_ns, masses, models=MODELS,
 
 
 # --------------------------------------------------------------------------
-# chapter 9: conventions the paper leaves open
+# chapter 11: conventions the paper leaves open
 # --------------------------------------------------------------------------
 VARIANTS = {
     "baseline": {"_models": ("fixed_hip", "fixed_ankle", "extended")},
@@ -521,7 +521,7 @@ def same_omega_study(recompute=False, quick=False):
 
 
 def convention_study(recompute=False, quick=False):
-    """Chapter 9: the conventions the paper leaves open."""
+    """Chapter 11: the conventions the paper leaves open."""
     variants = ({"baseline": {}, "sinusoid profile": VARIANTS["sinusoid profile"]} if quick
                 else VARIANTS)  # quick: the two simple models only
     wns = (14.0,) if quick else (11.0, 16.0)

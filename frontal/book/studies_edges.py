@@ -39,11 +39,11 @@ STUDIES = {
     "random_models_seed1": "ch. 7 random models",
     "random_models_seed2": "ch. 8 random models (validation)",
     "same_natural_frequency": "ch. 7 equal natural frequency",
-    "conventions": "ch. 9 conventions",
-    "compare_passive": "ch. 10 three models, passive",
-    "leg_mass_offset": "ch. 10 leg-mass offset",
-    "compare_active": "ch. 11 three models, stance PD",
-    "gain_sweep": "ch. 11 gain sweep",
+    "compare_passive": "ch. 9 three models, passive",
+    "leg_mass_offset": "ch. 9 leg-mass offset",
+    "compare_active": "ch. 10 three models, stance PD",
+    "gain_sweep": "ch. 10 gain sweep",
+    "conventions": "ch. 11 conventions",
     "design": "ch. 13 design",
 }
 """Cached studies whose rows are searches for omega_s,min (key -> label)."""
@@ -299,7 +299,7 @@ TOLERANCE_CASES = (("fixed hip, passive", "benchmark", "fixed_hip", False),
                    ("light-soft extended, passive", "light_soft", "extended", False),
                    ("light-soft extended, stance PD", "light_soft", "extended", True))
 """(case, parameter set, model, stance PD at the paper's gains) searched at every tolerance:
-the benchmark and chapter 10's light-soft set (:data:`frontal.book.studies_extended.PARAM_SETS`)."""
+the benchmark and chapter 9's light-soft set (:data:`frontal.book.studies_extended.PARAM_SETS`)."""
 
 TOLERANCE_AGREEMENT = 0.01
 """rad/s: how closely omega_s,min must agree across :data:`TOLERANCES` to count as converged

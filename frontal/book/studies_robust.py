@@ -3,7 +3,7 @@ reproduction disagree", section on robust verdicts).
 
 Each claim's verdict is recomputed under :data:`VARIANTS`: the integrator tolerance
 tightened or loosened by a factor 10 from its default (rtol 1e-10), and each
-single-convention change of chapter 9 (the swing fraction, the retraction profile,
+single-convention change of chapter 11 (the swing fraction, the retraction profile,
 the damping ratio, the extended model's swing-hip PD in double support, and the
 first-band rule for ω_s,min). A verdict *holds* under a variant when the ledger's own
 criterion, applied to the numbers computed under that variant, gives the same verdict
@@ -56,7 +56,7 @@ VARIANTS = (
 )
 """(name, kind, change) of every variant: an integrator ``rtol`` (atol = rtol / 100),
 :class:`~frontal.dynamics.params.ModelParams` changes, an extended-model ``control``
-flag, or the ω_s,min ``rule``. The convention names are those of chapter 9's table."""
+flag, or the ω_s,min ``rule``. The convention names are those of chapter 11's table."""
 
 QUICK_VARIANTS = ("rtol 1e-9", "sinusoid profile", "first-band rule")
 """The variants of a quick run (the quick inverse reproduction has only the sinusoid)."""
