@@ -397,7 +397,10 @@ def robust_rows(table: pd.DataFrame) -> list:
     ``holds`` counts the variants whose verdict equals the baseline's, ``variants`` the
     variants computed for the claim, ``changed_by`` lists the others with their verdicts
     (``"rtol 1e-11: not → partly"``), and ``robust`` reads ``"holds in 7 of 9 variants"``
-    (``"not tested"`` for a claim without rows).
+    (``"not tested"`` for a claim without rows). Where a reduced design stands in for the
+    ledger's computation (column ``design_baseline``, its verdict under the baseline
+    conventions) and gives another verdict than the ledger's, the variants cannot say
+    whether the ledger's verdict holds: ``robust`` says so ("not tested: ...").
     """
     rows = []
     for cid in CLAIM_IDS:
@@ -406,6 +409,17 @@ def robust_rows(table: pd.DataFrame) -> list:
             rows.append({"id": cid, "verdict": "", "holds": 0, "variants": 0, "changed_by": "",
                          "robust": "not tested", "section": ROBUST_SECTION})
             continue
+        if "design_baseline" in g:
+            off = g[g.design_baseline != g.baseline]
+            if len(off):
+                r = off.iloc[0]
+                rows.append({"id": cid, "verdict": str(r.baseline), "holds": 0,
+                             "variants": int(len(g)), "changed_by": "",
+                             "robust": f"not tested: its reduced design gives "
+                                       f"\u201c{r.design_baseline}\u201d under the baseline "
+                                       f"conventions, the ledger \u201c{r.baseline}\u201d",
+                             "section": ROBUST_SECTION})
+                continue
         held = g["holds"].astype(bool)
         changed = "; ".join(f"{r.variant}: {r.baseline} → {r.verdict}"
                             for r in g[~held].itertuples())

@@ -25,12 +25,18 @@ Where the numbers come from:
   under each variant. The committed tables give the baseline and (from the same searches)
   the first-band rule; the C18 tolerance study gives the controlled models of the
   comparison at both tolerances.
-* The other claims rest on whole sweeps (mass, inertia, hip widths, thresholds, leg
-  length); redoing them under nine variants would cost about as much as the whole book,
-  so they are not tested here (:data:`NOT_TESTED`).
+* **C1, C2, C6, C7, C8, C9** (:data:`SWEEP_CLAIMS`): the one-parameter sweeps and
+  threshold bisections of chapters 3, 5 and 6 on a reduced design (:data:`SWEEP_DESIGN`:
+  a subset of each sweep's own grid), solved here under each tolerance and convention
+  change; the design's baseline is read from the committed sweep, and must give the
+  ledger's verdict (:func:`design_check`; a claim whose design does not is shown as
+  not tested, with the reason). The first-band rule reads the whole committed sweeps
+  (every search reports both rules); it cannot change a threshold (the narrowest width
+  with any stable cycle), so it is not counted for C7 and C8.
 
 A variant that cannot change a claim's computation (the extended model's swing-hip PD
-for a claim about the simple models) is not counted for that claim.
+for a claim about the simple models, the first-band rule for a threshold) is not counted
+for that claim.
 """
 from __future__ import annotations
 
@@ -68,18 +74,51 @@ EXTENDED_CLAIMS = ("C15", "C18", "C19")
 """Claims whose numbers involve the extended model (the only ones an extended-model
 control flag can change)."""
 
-NOT_TESTED = tuple(c for c in C.CLAIM_IDS
-                   if c not in INVERSE_CLAIMS + ROBOT_CLAIMS + COMPARE_CLAIMS)
+SWEEP_CLAIMS = ("C1", "C2", "C6", "C7", "C8", "C9")
+THRESHOLD_CLAIMS = ("C7", "C8")
+"""Claims about the threshold width (the narrowest width with any stable cycle), which the
+ω_s,min rule cannot change."""
+
+TESTED = INVERSE_CLAIMS + SWEEP_CLAIMS + ROBOT_CLAIMS + COMPARE_CLAIMS
+NOT_TESTED = tuple(c for c in C.CLAIM_IDS if c not in TESTED)
+
+SWEEP_GROUPS = {"mass": "C1", "inertia": "C2", "width": "C6", "threshold_models": "C7",
+                "threshold": "C8", "leg": "C9"}
+"""The committed sweep (:func:`sweep_frame`) each sweep claim's numbers come from."""
+
+SWEEP_DESIGN = {
+    "mass": {"mass": (50.0, 60.0, 70.0, 80.0, 90.0, 100.0)},
+    "inertia": {"mass": (50.0, 75.0, 100.0)},
+    "width": {"model": ("fixed_ankle",)},
+    "threshold_models": {"omega_n": (8.0, 14.0, 20.0)},
+    "threshold": {"leg_length": (0.7, 0.95, 1.2), "omega_n": (10.0, 14.0, 20.0)},
+    "leg": {"leg_length": (0.7, 0.85, 1.0, 1.2)},
+}
+"""The reduced design of each sweep under the tolerance and convention variants: the rows
+of the committed sweep whose columns take these values (every curve and model otherwise).
+A quick run takes the quick sweeps whole."""
 
 BASIS = {
     "C3": "one doubling 7 → 14 kN/m per simple model (fixed hip w = 0.54 m, fixed ankle "
           "w = 0.36 m), not the whole stiffness sweep",
-    "C4": "the ledger's computation (the four widths at ω_n = 11 rad/s)",
     "C5": "the ledger's computation (the four widths at ω_n = 14 rad/s)",
     "C10": "the ledger's computation (the 50-model cohort of seed 1, fixed hip)",
     "C11": "the ledger's computation (the equal-ω_n robots, both simple models)",
     "C12": "the ledger's computation (the 50-model cohort of seed 1, fixed hip)",
     "C13": "the ledger's computation (the ten fresh models of seed 2, fixed hip)",
+    "C1": "the mass sweep at m = 50, 60, …, 100 kg (6 of its 11 masses), all nine curves; "
+          "the first-band rule from the whole sweep",
+    "C2": "the inertia sweep at m = 50, 75 and 100 kg (3 of its 11 masses), all six curves; "
+          "the first-band rule from the whole sweep",
+    "C4": "the ledger's computation (the four widths at ω_n = 11 rad/s)",
+    "C6": "the ledger's computation (the whole fixed-ankle hip-width sweep, 19 widths at "
+          "ω_n = 11 and 14 rad/s)",
+    "C7": "the threshold bisections at ω_n = 8, 14 and 20 rad/s (3 of 5), both simple "
+          "models, l0 = 0.9 m",
+    "C8": "the fixed-hip threshold bisections at l0 = 0.7, 0.95, 1.2 m and ω_n = 10, 14, "
+          "20 rad/s (9 of the 35 combinations)",
+    "C9": "the leg-length sweep at l0 = 0.7, 0.85, 1.0, 1.2 m (4 of its 11 lengths), all "
+          "nine curves; the first-band rule from the whole sweep",
     **{c: "the ledger's computation (five sets, three models, passive and with stance PD)"
        for c in COMPARE_CLAIMS if c != "C19"},
     "C19": "the ledger's computation (the gain sweep at the benchmark set, three models)",
@@ -177,14 +216,30 @@ def _robot_point(item) -> dict:
             "found": bool(r.found)}
 
 
+def _threshold_point(item) -> dict:
+    """One threshold bisection of a committed threshold table under a variant."""
+    from ..analysis.search import min_hip_width
+
+    group, variant, name, model, params, rtol, (lo, hi, resolution) = item
+    w = min_hip_width(params, model, lo=lo, hi=hi, resolution=resolution, **_tol(rtol))
+    return {"group": group, "variant": variant, "name": name, "model": model,
+            "active": False, "w_min": w}
+
+
 ROBOT_GROUPS = ("fresh", "cohort", "same")
 """The committed robot tables the study searches again (:func:`robot_frame`)."""
 
 ROBOT_RESOLUTION = {"fresh": 0.01, "cohort": 0.01, "same": 1e-3}
 """The search resolution (rad/s) each robot table was computed with."""
 
+SWEEP_RESOLUTION = {"mass": 0.01, "inertia": 0.01, "width": 1e-4, "leg": 0.01}
+"""The search resolution (rad/s) each committed sweep was computed with."""
+
+THRESHOLD_GROUPS = ("threshold", "threshold_models")
+
 _POINTS = {"compare": _compare_point, "gains": _gains_point, "inverse": _inverse_point,
-           **{g: _robot_point for g in ROBOT_GROUPS}}
+           **{g: _robot_point for g in ROBOT_GROUPS + tuple(SWEEP_RESOLUTION)},
+           **{g: _threshold_point for g in THRESHOLD_GROUPS}}
 
 
 def _point(item) -> dict:
@@ -217,6 +272,44 @@ def robot_frame(group: str, quick=False) -> pd.DataFrame:
     return df.assign(name=names).reset_index(drop=True)
 
 
+def sweep_frame(group: str, quick=False, design=True) -> pd.DataFrame:
+    """A committed sweep of chapters 3, 5 and 6 as its chapter reads it, one row per search
+    or bisection with a ``name`` (``"<group>_<i>"``, ``i`` its row in the committed table):
+    ``mass``, ``inertia`` (chapter 3), ``width``, ``threshold``, ``threshold_models``
+    (chapter 5), ``leg`` (chapter 6). With ``design`` only the rows of
+    :data:`SWEEP_DESIGN` (a quick run: the quick sweep whole)."""
+    from .studies import hip_width_study, leg_length_study, mass_study
+
+    if group in ("mass", "inertia"):
+        df = mass_study(quick=quick)[group].frame
+    elif group in ("width", "threshold", "threshold_models"):
+        df = hip_width_study(quick=quick)[{"width": "sweep", "threshold": "thresholds",
+                                           "threshold_models": "thresholds_models"}[group]].frame
+    elif group == "leg":
+        df = leg_length_study(quick=quick)["leg_length"].frame
+    else:
+        raise ValueError(f"group must be one of {tuple(SWEEP_GROUPS)}, got {group!r}")
+    df = df.reset_index(drop=True)
+    df = df.assign(name=[f"{group}_{i}" for i in range(len(df))])
+    if design and not quick:
+        keep = np.ones(len(df), bool)
+        for col, values in SWEEP_DESIGN[group].items():
+            if isinstance(values[0], str):
+                keep &= df[col].isin(values).to_numpy()
+            else:
+                keep &= np.isclose(df[col].to_numpy(float)[:, None],
+                                   np.asarray(values, float)[None, :]).any(axis=1)
+        df = df[keep].reset_index(drop=True)
+    return df
+
+
+def _threshold_params(row, changes) -> ModelParams:
+    """A threshold row's robot, built as chapter 5 builds it (ω_n through the mass at the
+    base stiffness), under a convention change."""
+    return (BENCHMARK.replace(**changes).replace(leg_length=float(row["leg_length"]))
+            .with_natural_frequency(float(row["omega_n"]), keep="stiffness"))
+
+
 def fresh_frame(quick=False) -> pd.DataFrame:
     """:func:`robot_frame` ``("fresh")``."""
     return robot_frame("fresh", quick)
@@ -230,14 +323,17 @@ def items(quick=False) -> list:
     """Every solve of the study: ``("compare", variant, set, model, active, changes, flags,
     rtol)``, ``("gains", variant, name, model, factor, changes, flags, rtol)``,
     ``("inverse", variant, task, kind, model, params, extra)`` or ``(group, variant, name,
-    model, params, rtol, resolution)`` for a robot group."""
+    model, params, rtol, resolution)`` for a robot group or a sweep, ``(group, variant,
+    name, model, params, rtol, (lo, hi, resolution))`` for a threshold bisection."""
     from .studies_compare import GAIN_FACTORS, _sets
     from .studies_extended import MODELS
     from .studies_why import _tasks
 
+    from .studies import THRESHOLD_HI
+
     out = []
     sets = list(_sets(quick))
-    robots = None
+    robots = sweeps = None
     factors = (1.0, 4.0) if quick else GAIN_FACTORS
     gain_models = ("fixed_hip", "fixed_ankle") if quick else MODELS
     for name, kind, spec in variants(quick):
@@ -266,6 +362,17 @@ def items(quick=False) -> list:
             for r in df.to_dict("records"):
                 out.append((g, name, r["name"], r["model"], _params(r).replace(**ch), rtol,
                             ROBOT_RESOLUTION[g]))
+        if sweeps is None:
+            sweeps = {g: sweep_frame(g, quick) for g in SWEEP_GROUPS}
+        for g, df in sweeps.items():
+            for r in df.to_dict("records"):
+                if g in THRESHOLD_GROUPS:
+                    hi = THRESHOLD_HI[r["model"]]
+                    out.append((g, name, r["name"], r["model"], _threshold_params(r, ch), rtol,
+                                (0.01, hi, 1e-3)))
+                else:
+                    out.append((g, name, r["name"], r["model"], _params(r).replace(**ch), rtol,
+                                SWEEP_RESOLUTION[g]))
         if rtol:  # the inverse reproduction's solves at this tolerance
             for t in _tasks({}, [], with_extended=False,
                             omega_ns=(11.0,) if quick else (11.0, 14.0)):
@@ -293,7 +400,7 @@ def robustness_study(recompute=False, quick=False, executor=None):
     ``model``, ``active``, ``omega_min`` (lowest band), ``omega_min_first`` (first band
     from above), ``edge_kind``, ``n_bands`` and (gain sweep) ``factor``, ``found``.
     :func:`verdict_table` turns it into verdicts."""
-    from .studies import _cached
+    from .studies import THRESHOLD_HI, _cached
     from .studies_compare import GAIN_FACTORS, _sets
     from .studies_why import FRESH_COHORT
     from ..analysis.sweeps import map_points
@@ -309,7 +416,11 @@ def robustness_study(recompute=False, quick=False, executor=None):
          "robots": {"fresh": {"seed": 2, "n": FRESH_COHORT["quick" if quick else "full"]},
                     "cohort": {"seed": 1, "n": 6 if quick else 50}, "same": "chapter 7"},
          "resolution": ROBOT_RESOLUTION,
-         "omega_ns": [11.0] if quick else [11.0, 14.0], "atol": "rtol / 100"}
+         "omega_ns": [11.0] if quick else [11.0, 14.0], "atol": "rtol / 100",
+         "sweeps": {g: "quick sweep" if quick else {c: list(v) for c, v in d.items()}
+                    for g, d in SWEEP_DESIGN.items()},
+         "sweep_resolution": SWEEP_RESOLUTION,
+         "threshold_bracket": {"lo": 0.01, "hi": THRESHOLD_HI, "resolution": 1e-3}}
     return _cached("robustness", p, compute, recompute, quick)
 
 
@@ -353,6 +464,44 @@ def robot_verdicts(robots: dict) -> dict:
     return out
 
 
+def threshold_fit_row(thr: pd.DataFrame) -> dict:
+    """C8's ledger row from a threshold table (columns ``omega_n``, ``w_min``, ``l_eq``,
+    ``w_min_eq3``): the OLS of √l_eq/ρ_min on ω_n over the finite thresholds, as chapter 5
+    fits it."""
+    from .regression import fit
+
+    t = thr.dropna(subset=["w_min"])
+    t = t.assign(sqrt_leq_over_rho=np.sqrt(t.l_eq.astype(float)) / (t.w_min / 2))
+    f = fit(t.omega_n, t.sqrt_leq_over_rho)
+    err = 100 * (t.w_min_eq3 - t.w_min) / t.w_min
+    return C.assess_threshold_fit(f, float(err.abs().max()))
+
+
+def sweep_verdicts(sweeps: dict) -> dict:
+    """``{claim: ledger row}`` of C1, C2, C6–C9 from the sweep tables (``{"mass": ...,
+    "inertia": ..., "width": ..., "threshold_models": ..., "threshold": ..., "leg": ...}``,
+    see :func:`sweep_frame`), by the ledger's criteria; a missing table gives no row."""
+    assess = {"mass": C.assess_mass, "inertia": C.assess_inertia,
+              "width": C.assess_fixed_ankle_width, "threshold_models": C.assess_threshold_order,
+              "threshold": threshold_fit_row, "leg": C.assess_leg_length}
+    return {SWEEP_GROUPS[g]: assess[g](df) for g, df in sweeps.items()
+            if g in assess and df is not None}
+
+
+def design_check(base: dict, quick=False) -> dict:
+    """``{claim: (ledger's verdict, the reduced design's verdict)}`` under the baseline
+    conventions, both from the committed sweeps (``base``: :func:`baseline_tables`)."""
+    led = sweep_verdicts({g: base[g] for g in SWEEP_GROUPS})
+    des = sweep_verdicts({g: _design(base[g], quick, g) for g in SWEEP_GROUPS})
+    return {c: (led[c]["verdict"], des[c]["verdict"]) for c in SWEEP_CLAIMS}
+
+
+def _design(df: pd.DataFrame, quick, group) -> pd.DataFrame:
+    """The rows of a whole committed sweep (named as :func:`sweep_frame`) in the design."""
+    names = set(sweep_frame(group, quick).name)
+    return df[df.name.isin(names)].reset_index(drop=True)
+
+
 def compare_verdicts(passive: pd.DataFrame, active: pd.DataFrame,
                      gains: pd.DataFrame | None = None) -> dict:
     """``{claim: ledger row}`` of C14–C18 (and C19 with ``gains``) from a passive and an
@@ -393,14 +542,16 @@ def _first(df: pd.DataFrame, column="omega_min_first_band") -> pd.DataFrame:
     return df.assign(omega_min=df[column].where(np.isfinite(df.omega_min.astype(float))))
 
 
-def _replaced(base: pd.DataFrame, solves: pd.DataFrame, group: str, variant: str):
-    """``base`` with ``omega_min`` from this study's solves of ``group`` under ``variant``
-    (matched by ``name``), or None when there are none."""
+def _replaced(base: pd.DataFrame, solves: pd.DataFrame, group: str, variant: str,
+              column="omega_min"):
+    """The rows of ``base`` that this study solved for ``group`` under ``variant`` (matched
+    by ``name``), with ``column`` from those solves, or None when there are none."""
     g = solves[(solves.group == group) & (solves.variant == variant)]
     if not len(g):
         return None
-    v = dict(zip(g.name, g.omega_min.astype(float)))
-    return base.assign(omega_min=base.name.map(v))
+    v = dict(zip(g.name, g[column].astype(float)))
+    base = base[base.name.isin(v)]
+    return base.assign(**{column: base.name.map(v)}).reset_index(drop=True)
 
 
 def _gains_frame(solves, variant, base_gains, extended_only=False):
@@ -416,7 +567,8 @@ def _gains_frame(solves, variant, base_gains, extended_only=False):
 
 def baseline_tables(quick=False) -> dict:
     """The committed tables the column compares with (computed where missing): the inverse
-    reproduction, the comparisons, the C18 tolerance study, the gain sweep and the robots."""
+    reproduction, the comparisons, the C18 tolerance study, the gain sweep, the robots and
+    the whole sweeps of chapters 3, 5 and 6 (:func:`sweep_frame`)."""
     from .studies_compare import c18_tolerance_study, comparison_study, gain_study
     from .studies_why import inverse_study
 
@@ -425,15 +577,18 @@ def baseline_tables(quick=False) -> dict:
             "active": comparison_study(active=True, quick=quick).frame,
             "c18": c18_tolerance_study(quick=quick).frame,
             "gains": gain_study(quick=quick).frame,
-            **{g: robot_frame(g, quick) for g in ROBOT_GROUPS}}
+            **{g: robot_frame(g, quick) for g in ROBOT_GROUPS},
+            **{g: sweep_frame(g, quick, design=False) for g in SWEEP_GROUPS}}
 
 
 def verdict_table(solves: pd.DataFrame, base: dict, quick=False) -> pd.DataFrame:
     """One row per (tested claim, variant that can change it): ``claim``, ``variant``,
-    ``kind``, ``verdict`` under the variant, ``baseline`` (the same computation under the
-    baseline conventions), ``holds`` (the two equal), ``ours`` (the claim's number under
-    the variant), ``baseline_ours`` and ``basis``. A variant whose numbers are missing has
-    ``verdict`` "not computed" and ``holds`` False.
+    ``kind``, ``verdict`` under the variant, ``baseline`` (the ledger's computation under
+    the baseline conventions), ``design_baseline`` (the computation the variant redoes, under
+    the baseline conventions: a sweep claim's reduced design, else the same as
+    ``baseline``), ``holds`` (all three equal), ``ours`` (the claim's number under the
+    variant), ``baseline_ours``, ``design_ours`` and ``basis``. A variant whose numbers are
+    missing has ``verdict`` "not computed" and ``holds`` False.
 
     ``solves``: :func:`robustness_study`'s table; ``base``: :func:`baseline_tables`.
     """
@@ -443,8 +598,12 @@ def verdict_table(solves: pd.DataFrame, base: dict, quick=False) -> pd.DataFrame
     gains, c18 = base["gains"], base["c18"]
     robots = {g: base[g] for g in ROBOT_GROUPS}
     base_inv = _inverse_numbers(inverse, "baseline", "lowest")
+    sweeps = {g: base[g] for g in SWEEP_GROUPS}
     ref = {**(inverse_verdicts(base_inv) if base_inv is not None else {}),
-           **robot_verdicts(robots), **compare_verdicts(passive, active, gains)}
+           **robot_verdicts(robots), **compare_verdicts(passive, active, gains),
+           **sweep_verdicts(sweeps)}
+    # the reduced design under the baseline conventions (what its variants are compared with)
+    design = sweep_verdicts({g: _design(df, quick, g) for g, df in sweeps.items()})
     out = []
     for name, kind, spec in variants(quick):
         flags = spec.get("control")
@@ -461,6 +620,13 @@ def verdict_table(solves: pd.DataFrame, base: dict, quick=False) -> pd.DataFrame
                 rb = {g: _replaced(df, solves, g, name) for g, df in robots.items()}
             got.update(inverse_verdicts(nums) if nums is not None else {})
             got.update(robot_verdicts(rb))
+            if kind == "rule":  # the whole committed sweeps (thresholds have no rule)
+                sw = {g: _first(df) for g, df in sweeps.items() if g not in THRESHOLD_GROUPS}
+            else:
+                sw = {g: _replaced(df, solves, g, name,
+                                   "w_min" if g in THRESHOLD_GROUPS else "omega_min")
+                      for g, df in sweeps.items()}
+            got.update(sweep_verdicts(sw))
         g = solves[(solves.group == "compare") & (solves.variant == name)]
         if kind == "rule":
             pv, av = first_band_frame(passive), first_band_frame(active)
@@ -484,22 +650,28 @@ def verdict_table(solves: pd.DataFrame, base: dict, quick=False) -> pd.DataFrame
             gv = _gains_frame(solves, name, gains)
         if pv is not None and len(pv) and len(av):
             got.update(compare_verdicts(pv, av, gv))
-        for cid in INVERSE_CLAIMS + ROBOT_CLAIMS + COMPARE_CLAIMS:
+        for cid in TESTED:
             if flags and cid not in EXTENDED_CLAIMS:
                 continue  # a flag of the extended model cannot change this claim
-            out.append(_row(cid, name, kind, got.get(cid), ref.get(cid)))
+            if kind == "rule" and cid in THRESHOLD_CLAIMS:
+                continue  # nor can the ω_s,min rule change a threshold
+            reduced = cid in SWEEP_CLAIMS and kind != "rule"
+            out.append(_row(cid, name, kind, got.get(cid), ref.get(cid),
+                            design.get(cid) if reduced else ref.get(cid)))
     order = {c: i for i, c in enumerate(C.CLAIM_IDS)}
     df = pd.DataFrame(out)
     return (df.assign(_o=df.claim.map(order)).sort_values("_o", kind="stable")
             .drop(columns="_o").reset_index(drop=True))
 
 
-def _row(cid, variant, kind, got, base) -> dict:
+def _row(cid, variant, kind, got, base, design) -> dict:
     b = base["verdict"] if base else "not computed"
+    d = design["verdict"] if design else "not computed"
     v = got["verdict"] if got else "not computed"
     return {"claim": cid, "variant": variant, "kind": kind, "verdict": v, "baseline": b,
-            "holds": bool(got and base and v == b), "ours": got["ours"] if got else "",
-            "baseline_ours": base["ours"] if base else "", "basis": BASIS[cid]}
+            "design_baseline": d, "holds": bool(got and base and design and v == d == b),
+            "ours": got["ours"] if got else "", "baseline_ours": base["ours"] if base else "",
+            "design_ours": design["ours"] if design else "", "basis": BASIS[cid]}
 
 
 def robustness_table(quick=False) -> pd.DataFrame:
@@ -507,6 +679,8 @@ def robustness_table(quick=False) -> pd.DataFrame:
     return verdict_table(robustness_study(quick=quick).frame, baseline_tables(quick), quick)
 
 
-__all__ = ["VARIANTS", "INVERSE_CLAIMS", "ROBOT_CLAIMS", "COMPARE_CLAIMS", "NOT_TESTED",
+__all__ = ["VARIANTS", "INVERSE_CLAIMS", "ROBOT_CLAIMS", "COMPARE_CLAIMS", "SWEEP_CLAIMS",
+           "NOT_TESTED", "SWEEP_DESIGN", "sweep_frame", "sweep_verdicts", "design_check",
+           "threshold_fit_row",
            "robustness_study", "verdict_table", "robustness_table", "baseline_tables",
            "inverse_verdicts", "robot_verdicts", "compare_verdicts", "robot_frame", "items"]
