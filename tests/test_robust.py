@@ -41,20 +41,107 @@ def test_baseline_is_the_ledgers_verdict(table):
     """Where the column redoes the ledger's own computation, its baseline verdict is the
     ledger's; C3, from one doubling per model, happens to agree too."""
     led = C.load().set_index("id").verdict
-    for cid in R.INVERSE_CLAIMS + R.ROBOT_CLAIMS + R.COMPARE_CLAIMS:
+    for cid in R.TESTED:
         base = set(table[table.claim == cid].baseline)
         assert base == {led[cid]}, (cid, base, led[cid])
+
+
+def test_reduced_designs_give_the_ledgers_verdict(inputs, table):
+    """The sweep claims' variants redo a subset of each sweep's grid; under the baseline
+    conventions that subset gives the ledger's verdict (read from the committed sweeps),
+    and every variant row is compared with it."""
+    led = C.load().set_index("id").verdict
+    check = R.design_check(inputs["base"])
+    assert sorted(check) == sorted(R.SWEEP_CLAIMS)
+    for cid, (whole, reduced) in check.items():
+        assert whole == reduced == led[cid], (cid, whole, reduced, led[cid])
+    g = table[table.claim.isin(R.SWEEP_CLAIMS)]
+    assert (g.design_baseline == g.baseline).all()
+    # each design is a part of its committed sweep, solved under every non-rule variant
+    solves = inputs["solves"]
+    for grp in R.SWEEP_GROUPS:
+        part, whole = R.sweep_frame(grp), inputs["base"][grp]
+        assert set(part.name) < set(whole.name)
+        for v in {n for n, k, sp in R.VARIANTS if k != "rule" and not sp.get("control")}:
+            got = solves[(solves.group == grp) & (solves.variant == v)]
+            assert sorted(got.name) == sorted(part.name), (grp, v)
 
 
 def test_every_variant_is_computed_and_only_where_it_can_matter(table):
     assert "not computed" not in set(table.verdict)
     names = [v[0] for v in R.VARIANTS]
     flag = [v[0] for v in R.VARIANTS if v[2].get("control")]
+    rule = [v[0] for v in R.VARIANTS if v[1] == "rule"]
     for cid, g in table.groupby("claim"):
-        want = [n for n in names if n not in flag or cid in R.EXTENDED_CLAIMS]
+        want = [n for n in names if (n not in flag or cid in R.EXTENDED_CLAIMS)
+                and (n not in rule or cid not in R.THRESHOLD_CLAIMS)]
         assert sorted(g.variant) == sorted(want), cid
-    assert set(table.claim) == set(R.INVERSE_CLAIMS + R.ROBOT_CLAIMS + R.COMPARE_CLAIMS)
-    assert not set(table.claim) & set(R.NOT_TESTED)
+    assert set(table.claim) == set(C.CLAIM_IDS) == set(R.TESTED)
+    assert R.NOT_TESTED == ()
+    rows = {r["id"]: r for r in C.robust_rows(table)}
+    assert all(r["robust"].startswith("holds in ") for r in rows.values())
+
+
+def _perturbed(inputs, group, variant, column, new):
+    """The study's solves with ``column`` of ``group`` under ``variant`` set by
+    ``new(rows)`` (rows of that group and variant, joined with the committed sweep)."""
+    s = inputs["solves"].copy()
+    sel = (s.group == group) & (s.variant == variant)
+    base = inputs["base"][group].set_index("name")
+    rows = base.loc[s.loc[sel, "name"]].reset_index()
+    s.loc[sel, column] = new(rows)
+    return s
+
+
+def _c7_cross(r):  # fixed ankle's threshold above the fixed hip's at every ω_n
+    fh = r[r.model == "fixed_hip"].set_index("omega_n").w_min
+    return [w if m == "fixed_hip" else fh[n] + 0.05 for m, n, w in zip(r.model, r.omega_n, r.w_min)]
+
+
+PERTURB = {
+    # C1: one curve no longer falling with mass -> "not" (every curve must fall)
+    "C1": ("mass", "omega_min",
+           lambda r: [w if c != r.curve.iloc[0] else 10 + 0.01 * m
+                      for c, m, w in zip(r.curve, r.mass, r.omega_min)], "not"),
+    # C2: r_g = 0.3 m equal to r_g = 0 everywhere -> every row nearly identical
+    "C2": ("inertia", "omega_min",
+           lambda r: list(10 + 0.01 * r.mass), "reproduced"),
+    # C6: ω_s,min flat in w at both ω_n -> neither feature
+    "C6": ("width", "omega_min", lambda r: [10.0] * len(r), "not"),
+    "C7": ("threshold_models", "w_min", _c7_cross, "partly"),
+    # C8: thresholds exactly on eq. 3 -> slope 0.5, intercept 0, R² = 1
+    "C8": ("threshold", "w_min", lambda r: list(4 * r.l_eq ** 0.5 / r.omega_n), "reproduced"),
+    # C9: ω_s,min rising gently with l0 in every curve -> small and rising everywhere
+    "C9": ("leg", "omega_min", lambda r: list(10 + 0.1 * r.leg_length), "reproduced"),
+}
+
+
+@pytest.mark.parametrize("cid", sorted(PERTURB))
+def test_a_sweep_claims_verdict_follows_its_variant_numbers(inputs, table, cid):
+    """Numbers of one variant moved across the ledger's criterion change that variant's
+    verdict (and only that variant's), and the count names it."""
+    v = "sinusoid profile"
+    group, column, new, want = PERTURB[cid]
+    flipped = R.verdict_table(**{**inputs, "solves": _perturbed(inputs, group, v, column, new)})
+    row = flipped[(flipped.claim == cid) & (flipped.variant == v)].iloc[0]
+    assert row.verdict == want != row.baseline and not row.holds, (cid, row.verdict)
+    others = flipped[(flipped.claim == cid) & (flipped.variant != v)]
+    assert others.verdict.tolist() == table[(table.claim == cid)
+                                            & (table.variant != v)].verdict.tolist()
+    assert f"{v}: {row.baseline} → {want}" in {r["id"]: r for r in
+                                              C.robust_rows(flipped)}[cid]["changed_by"]
+
+
+def test_a_reduced_design_that_disagrees_is_not_counted():
+    t = pd.DataFrame([
+        {"claim": "C8", "variant": "a", "verdict": "partly", "baseline": "partly",
+         "design_baseline": "partly", "holds": True},
+        {"claim": "C8", "variant": "b", "verdict": "not", "baseline": "partly",
+         "design_baseline": "reproduced", "holds": False},
+    ])
+    row = {r["id"]: r for r in C.robust_rows(t)}["C8"]
+    assert row["robust"].startswith("not tested: ") and "reproduced" in row["robust"]
+    assert row["holds"] == 0 and row["verdict"] == "partly"
 
 
 def test_a_variant_that_flips_a_verdict_is_counted_as_changed(inputs, table):

@@ -400,6 +400,9 @@ def _robustness(key):
     rows = _picks(df)
     for _, row in rows.iterrows():
         ours = _point(by_key[(row.group, row.variant, row["name"], row.model, bool(row.active))])
+        if "w_min" in ours:  # a threshold bisection (resolution 1e-3 m)
+            _same_edge(ours["w_min"], float(row.w_min), 1e-3)
+            continue
         _same_edge(ours["omega_min"], float(row.omega_min), 0.01)
         _same_edge(ours["omega_min_first"], float(row.omega_min_first), 0.01)
     return len(rows)
