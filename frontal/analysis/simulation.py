@@ -249,8 +249,11 @@ def friction_summary(df: pd.DataFrame, mu=1.0) -> dict:
     """From a :func:`stance_friction` table: ``before_liftoff``, how long (s) before liftoff
     the needed coefficient last rises above ``mu`` (0 if it never does);
     ``after_touchdown``, how long (s) after touchdown it stays above ``mu`` (0 if it starts
-    below); ``median``, its median over the recorded points of the stance; ``stance``, the
-    stance duration (s)."""
+    below); ``max_between``, its largest value between those two stretches (above ``mu``
+    only if it also exceeds ``mu`` somewhere in mid-stance; nan if the stretches meet) and
+    ``above_between``, how long (s) it is above ``mu`` there;
+    ``median``, its median over the recorded points of the
+    stance; ``stance``, the stance duration (s)."""
     r = df.mu_needed.to_numpy()
     tau, to_lo = df.tau.to_numpy(), df.to_liftoff.to_numpy()
     above = r > mu
@@ -271,6 +274,17 @@ def friction_summary(df: pd.DataFrame, mu=1.0) -> dict:
     if 0 < j < len(r):
         f = (r[j - 1] - mu) / (r[j - 1] - r[j]) if np.isfinite(r[j - 1]) else 1.0
         after = float(tau[j - 1] + f * (tau[j] - tau[j - 1]))
+    # between the two ends: the points after the touchdown stretch and before the liftoff one
+    mid = r[j:k + 1] if j <= k else r[:0]
+    between = 0.0  # time above mu there, the ratio linear between recorded points
+    for i in range(j, k):
+        a, b, dt = r[i] - mu, r[i + 1] - mu, tau[i + 1] - tau[i]
+        if a > 0 and b > 0:
+            between += dt
+        elif (a > 0) != (b > 0):
+            between += dt * (a if a > 0 else b) / (a - b if a > 0 else b - a)
     return {"before_liftoff": before, "after_touchdown": after,
+            "max_between": float(np.max(mid)) if len(mid) else float("nan"),
+            "above_between": float(between),
             "median": float(np.median(r)) if len(r) else float("nan"),
             "stance": float(tau[-1] + to_lo[-1]) if len(tau) else float("nan")}

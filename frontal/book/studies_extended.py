@@ -216,33 +216,75 @@ FRICTION_MU = 1.0
 one: rubber on dry concrete is about 0.6-0.9)."""
 
 
-def _friction_point(item) -> pd.DataFrame:
+NO_STABLE_BAND = "no stable band"
+"""The ``status`` of a :func:`friction_study` row for a set and condition whose followed
+branch has no stable band (no cycle to sample)."""
+
+
+def friction_frequency(params, control=None):
+    """Where :func:`friction_study` samples a set: the middle of the lowest stable band.
+
+    Returns ``(omega, band)``: the midpoint (rad/s) of the lowest stable band of the
+    extended model's followed branch (:func:`stable_bands`) and that
+    :class:`frontal.analysis.continuation.Band`; ``(nan, None)`` when there is no band.
+    """
+    _, bands = stable_bands(params, "extended", control=control)
+    if not bands:
+        return math.nan, None
+    b = bands[-1]
+    return 0.5 * (b.omega_low + b.omega_high), b
+
+
+def _band_cycle(params, control, omega, band):
+    """The stable extended-model cycle at ``omega`` inside ``band``: Newton from the band's
+    highest and lowest stable orbits (the nearer first), then the search's branch followed
+    to ``omega``; ``None`` if none of them gives a stable cycle."""
     from ..analysis.orbits import periodic_orbit
+    from ..analysis.search import follow_to
+
+    ends = sorted((o for o in (band.high_orbit, band.low_orbit) if o is not None),
+                  key=lambda o: abs(o.omega - omega))
+    for o in ends:
+        r = periodic_orbit(params, "extended", omega, control=control, guess=o.state,
+                           describe_orbit=False)
+        if r.exists and r.max_multiplier < 1.0:
+            return r
+    r, _, _ = follow_to(params, "extended", omega, control=control)
+    return r if r is not None and r.exists and r.max_multiplier < 1.0 else None
+
+
+def _friction_point(item) -> pd.DataFrame:
     from ..analysis.simulation import stance_friction
-    from .studies import REF_FACTOR
 
     name, active = item
     params = PARAM_SETS[name]
-    omega = REF_FACTOR * (params.natural_frequency + params.pendulum_frequency)
     control = ACTIVE_CONTROL["extended"] if active else None
-    r = periodic_orbit(params, "extended", omega, control=control, describe_orbit=False)
-    if not r.exists:
-        return pd.DataFrame([{"set": name, "stance_pd": active, "omega": omega,
-                              "status": r.reason}])
+    omega, band = friction_frequency(params, control)
+    head = {"set": name, "stance_pd": active, "omega": omega,
+            "band_low": band.omega_low if band else math.nan,
+            "band_high": band.omega_high if band else math.nan}
+    if band is None:
+        return pd.DataFrame([{**head, "status": NO_STABLE_BAND}])
+    r = _band_cycle(params, control, omega, band)
+    if r is None:
+        raise RuntimeError(f"{name}: no stable cycle found at {omega:.4f} rad/s inside the "
+                           f"band [{band.omega_low:.4f}, {band.omega_high:.4f}] rad/s")
     df = stance_friction(r)
-    df.insert(0, "set", name)
-    df.insert(1, "stance_pd", active)
-    df.insert(2, "omega", omega)
+    for i, (k, v) in enumerate(head.items()):
+        df.insert(i, k, v)
+    df["max_multiplier"] = r.max_multiplier
     df["status"] = "ok"
     return df
 
 
 def friction_study(recompute=False, quick=False):
     """The friction coefficient the extended model's no-slip contact needs along a stance,
-    for every set of :data:`PARAM_SETS`, passive and with the paper's stance PDs, at the
-    reference frequency 1.3 (omega_n + omega_p): one row per recorded point of each
-    stance (:func:`frontal.analysis.simulation.stance_friction`); :func:`friction_table`
-    summarises it."""
+    for every set of :data:`PARAM_SETS`, passive and with the paper's stance PDs, each in
+    the middle of its own lowest stable band (:func:`friction_frequency`): one row per
+    recorded point of each stance (:func:`frontal.analysis.simulation.stance_friction`),
+    with the band's edges (``band_low``, ``band_high``, rad/s) and the cycle's largest
+    multiplier modulus; a set and condition without a stable band has one row with status
+    :data:`NO_STABLE_BAND`. :func:`friction_table` summarises it."""
     from .studies import _cached
 
     names = list(PARAM_SETS)[:2] if quick else list(PARAM_SETS)
@@ -252,14 +294,16 @@ def friction_study(recompute=False, quick=False):
         return pd.concat([_friction_point(it) for it in items], ignore_index=True)
 
     p = {"sets": {n: PARAM_SETS[n].to_dict() for n in names}, "control": ACTIVE_CONTROL["extended"],
-         "omega": "1.3 (omega_n + omega_p)"}
+         "omega": "middle of the lowest stable band"}
     return _cached("stance_friction", p, compute, recompute, quick)
 
 
 def friction_table(df: pd.DataFrame, mu=FRICTION_MU) -> pd.DataFrame:
-    """Per (set, stance PD) of a :func:`friction_study` table: the stance time (s), from how
-    long before liftoff (ms) and until how long after touchdown (ms) the needed
-    coefficient exceeds ``mu``, and its median over the stance."""
+    """Per (set, stance PD) of a :func:`friction_study` table with a cycle: the frequency
+    (rad/s), the stance time (s), from how long before liftoff (ms) and until how long
+    after touchdown (ms) the needed coefficient exceeds ``mu``, how long (ms) it exceeds
+    ``mu`` between those two stretches, its largest value there and its median over the stance (sets without a stable band are
+    left out)."""
     from ..analysis.simulation import friction_summary
 
     rows = []
@@ -270,5 +314,6 @@ def friction_table(df: pd.DataFrame, mu=FRICTION_MU) -> pd.DataFrame:
         rows.append({"set": name, "stance_pd": bool(active), "omega": float(g.omega.iloc[0]),
                      "stance_s": s["stance"], "before_liftoff_ms": 1e3 * s["before_liftoff"],
                      "after_touchdown_ms": 1e3 * s["after_touchdown"],
-                     "mu_median": s["median"]})
+                     "mid_stance_ms": 1e3 * s["above_between"],
+                     "mu_max_between": s["max_between"], "mu_median": s["median"]})
     return pd.DataFrame(rows)
