@@ -41,6 +41,7 @@ import pandas as pd
 from ..dynamics._jit import njit
 
 from . import _linear_eom as E
+from ._fixed_step import fixed_point, make_steps
 from ..dynamics import status as st
 from ..dynamics.gait import neutral_length
 from ..dynamics.layout import (P_B, P_D, P_DELTA, P_G, P_I, P_K, P_KD_ST, P_KP_ST, P_M, P_PROFILE,
@@ -159,8 +160,9 @@ NO_BOUNCE_COUPLING = 8
 
 
 @njit(cache=True)
-def _deriv(phase, t, y, psi, p, with_phi, dy, buf, flags=0, a31=0.0):
+def _deriv(phase, t, y, psi, p, with_phi, flags, a31, dy):
     """Reference state and (optionally) the monodromy's rate of change."""
+    buf = np.empty(NX * NX)
     variant = int(p[P_VARIANT])
     ln, lnd, ln2, lnd2 = _clocks(t, psi, p)
     l, ld, l2 = y[0], y[1], y[2]
@@ -193,30 +195,7 @@ def _deriv(phase, t, y, psi, p, with_phi, dy, buf, flags=0, a31=0.0):
 
 
 @njit(cache=True)
-def _rk4(phase, t, y, h, psi, p, with_phi, out, flags=0, a31=0.0):
-    n = y.size
-    k1 = np.empty(n)
-    k2 = np.empty(n)
-    k3 = np.empty(n)
-    k4 = np.empty(n)
-    tmp = np.empty(n)
-    buf = np.empty(NX * NX)
-    _deriv(phase, t, y, psi, p, with_phi, k1, buf, flags, a31)
-    for i in range(n):
-        tmp[i] = y[i] + 0.5 * h * k1[i]
-    _deriv(phase, t + 0.5 * h, tmp, psi, p, with_phi, k2, buf, flags, a31)
-    for i in range(n):
-        tmp[i] = y[i] + 0.5 * h * k2[i]
-    _deriv(phase, t + 0.5 * h, tmp, psi, p, with_phi, k3, buf, flags, a31)
-    for i in range(n):
-        tmp[i] = y[i] + h * k3[i]
-    _deriv(phase, t + h, tmp, psi, p, with_phi, k4, buf, flags, a31)
-    for i in range(n):
-        out[i] = y[i] + h * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]) / 6.0
-
-
-@njit(cache=True)
-def _guards(phase, t, y, psi, p, g):
+def _guards(phase, t, y, psi, p, flags, g):
     """SS: [touchdown (foot height), flight (stance force)]; DS: [liftoff, leading liftoff]."""
     variant = int(p[P_VARIANT])
     ln, lnd, ln2, lnd2 = _clocks(t, psi, p)
@@ -231,41 +210,9 @@ def _guards(phase, t, y, psi, p, g):
         g[1] = p[P_K] * (ln2 - y[2]) + p[P_B] * (lnd2 - y[1])
 
 
-@njit(cache=True)
-def _locate(phase, t, y, h, psi, p, with_phi, k):
-    """Substep s in (0, h] at which guard ``k`` crosses zero (Illinois method)."""
-    ytmp = np.empty(y.size)
-    g = np.empty(2)
-    a, b = 0.0, h
-    _guards(phase, t, y, psi, p, g)
-    ga = g[k]
-    _rk4(phase, t, y, b, psi, p, False, ytmp)
-    _guards(phase, t + b, ytmp, psi, p, g)
-    gb = g[k]
-    side = 0
-    s = b
-    for _ in range(60):
-        s = b - gb * (b - a) / (gb - ga) if gb != ga else 0.5 * (a + b)
-        if not (a < s < b):
-            s = 0.5 * (a + b)
-        _rk4(phase, t, y, s, psi, p, False, ytmp)
-        _guards(phase, t + s, ytmp, psi, p, g)
-        gs = g[k]
-        if gs == 0.0 or (b - a) < 1e-15 * max(1.0, h):
-            break
-        if (gs > 0.0) == (ga > 0.0):
-            a, ga = s, gs
-            if side == -1:
-                gb *= 0.5
-            side = -1
-        else:
-            b, gb = s, gs
-            if side == 1:
-                ga *= 0.5
-            side = 1
-        if abs(gs) < 1e-14 * (1.0 + abs(ga) + abs(gb)) and b - a < 1e-9 * h:
-            break
-    return b
+_rk4, _locate = make_steps(_deriv, _guards)
+"""One Runge-Kutta step and the event locator of the upright theory
+(:func:`frontal.analysis._fixed_step.make_steps`)."""
 
 
 @njit(cache=True)
@@ -337,26 +284,26 @@ def half_stride(z0, p, psi0, steps, with_phi, flags=0, a31=0.0):
     t_td = np.nan
     t_lo = np.nan
     status = st.OK
-    _guards(phase, t, y, psi, p, g0)
+    _guards(phase, t, y, psi, p, flags, g0)
     if g0[0] < 0.0:
         status = st.SWING_FOOT_BELOW_GROUND
     elif g0[1] < 0.0:
         status = st.FLIGHT
     while status == st.OK and t < half * (1.0 - 1e-14):
         hh = min(h, half - t)
-        _rk4(phase, t, y, hh, psi, p, with_phi, ynew, flags, a31)
-        _guards(phase, t + hh, ynew, psi, p, g1)
-        _guards(phase, t, y, psi, p, g0)
+        _rk4(phase, t, y, hh, psi, p, with_phi, flags, a31, ynew)
+        _guards(phase, t + hh, ynew, psi, p, flags, g1)
+        _guards(phase, t, y, psi, p, flags, g0)
         # first guard to fire within the step
         kfire = -1
         sfire = hh
         for k in range(2):
             if g0[k] >= 0.0 and g1[k] < 0.0:
-                s = _locate(phase, t, y, hh, psi, p, with_phi, k)
+                s = _locate(phase, t, y, hh, psi, p, flags, a31, k)
                 if kfire < 0 or s < sfire:
                     kfire, sfire = k, s
         if kfire >= 0:
-            _rk4(phase, t, y, sfire, psi, p, with_phi, ynew, flags, a31)
+            _rk4(phase, t, y, sfire, psi, p, with_phi, flags, a31, ynew)
         if phase == SS and with_phi:  # trapezoidal single-support mean of the tilt stiffness
             _full(SS, t, y, psi, p, W_A_SS, buf25)
             a0 = buf25[3 * NX + 1]
@@ -525,9 +472,9 @@ def upright_gait(params: ModelParams, omega: float, model="fixed_hip", guess=Non
                  steps=DEFAULT_STEPS, tol=1e-11, control=None):
     """Section state of the upright bouncing gait (tilt held at zero).
 
-    Newton shooting (finite-difference Jacobian of the cheap 3-state map,
-    Broyden-updated while the steps converge fast), started from a few
-    iterations of the map.
+    Newton shooting (:func:`frontal.analysis._fixed_step.fixed_point`: a
+    finite-difference Jacobian of the cheap 3-state map, Broyden-updated while the
+    steps converge fast), started from a few iterations of the map.
 
     Returns
     -------
@@ -554,44 +501,7 @@ def upright_gait(params: ModelParams, omega: float, model="fixed_hip", guess=Non
             z = z1
     else:
         z = np.asarray(guess, dtype=float).copy()
-    J = None
-    fz, s = P(z)
-    for _ in range(30):
-        if s:
-            return z, s, math.inf
-        r = fz - z
-        res = float(np.max(np.abs(r)))
-        if res < tol:
-            return z, st.OK, res
-        if J is None:  # finite differences; between them Broyden updates (no maps)
-            J = np.empty((NZ, NZ))
-            for j in range(NZ):
-                e = np.zeros(NZ)
-                e[j] = 1e-7 * max(1.0, abs(z[j]))
-                fj, sj = P(z + e)
-                if sj:
-                    return z, st.NO_CONVERGENCE, res
-                J[:, j] = (fj - fz) / e[j]
-        try:
-            dz = -np.linalg.solve(J - np.eye(NZ), r)
-        except np.linalg.LinAlgError:
-            return z, st.NO_CONVERGENCE, res
-        lam = 1.0
-        for _ in range(10):
-            zt = z + lam * dz
-            ft, s2 = P(zt)
-            if s2 == 0 and np.max(np.abs(ft - zt)) < res:
-                break
-            lam *= 0.5
-        rest = float(np.max(np.abs(ft - zt))) if s2 == 0 else math.inf
-        if s2 == 0 and lam == 1.0 and rest < 0.2 * res:
-            sz = zt - z
-            J = J + np.outer((ft - fz) - J @ sz, sz) / float(sz @ sz)
-        else:
-            J = None  # slow or damped: a fresh Jacobian at the next iterate
-        z, fz, s = zt, ft, s2
-    res = float(np.max(np.abs(fz - z))) if s == 0 else math.inf  # fz = P(z) already
-    return z, (st.OK if res < 1e3 * tol else st.NO_CONVERGENCE), res
+    return fixed_point(P, z, tol)
 
 
 def linear_multipliers(params: ModelParams, model="fixed_hip", omega: float = 20.0,

@@ -65,6 +65,7 @@ from ..dynamics.layout import P_B, P_D, P_G, P_I, P_K, P_M, P_RHO, P_T, P_VARIAN
 from ..dynamics.models.rigid import jac as _jac
 from ..dynamics.models.rigid import rhs as _rhs
 from . import _linear_eom as E
+from ._fixed_step import fixed_point, make_steps
 from .linear import (DS, NX, SS, W_A_DS, W_A_SS, W_ACC_SS, W_F_DS, W_F_SS, W_G_TD, W_R_TD, W_TD, _MIRROR,
                      DEFAULT_STEPS, LinearResult, _check_steps, _clocks, _eval, _inputs,
                      _neutral_accel, _saltation, upright_gait)
@@ -100,8 +101,12 @@ def _tilted(which, variant, x, p, out):
 
 
 @njit(cache=True)
-def _deriv(phase, t, y, psi, p, with_phi, flags, dy, buf, A, ye):
-    """The swaying reference (tilt to first order) and the monodromy's rate of change."""
+def _deriv(phase, t, y, psi, p, with_phi, flags, a31, dy):
+    """The swaying reference (tilt to first order) and the monodromy's rate of change
+    (``a31`` is not used: the signature of :mod:`frontal.analysis._fixed_step`)."""
+    buf = np.empty(NX * NX)
+    A = np.empty((NX, NX))
+    ye = np.empty(NX)
     variant = int(p[P_VARIANT])
     ln, lnd, ln2, lnd2 = _clocks(t, psi, p)
     l, th, ld, thd, l2 = y[0], y[1], y[2], y[3], y[4]
@@ -146,31 +151,6 @@ def _deriv(phase, t, y, psi, p, with_phi, flags, dy, buf, A, ye):
 
 
 @njit(cache=True)
-def _rk4(phase, t, y, h, psi, p, with_phi, flags, out):
-    n = y.size
-    k1 = np.empty(n)
-    k2 = np.empty(n)
-    k3 = np.empty(n)
-    k4 = np.empty(n)
-    tmp = np.empty(n)
-    buf = np.empty(NX * NX)
-    A = np.empty((NX, NX))
-    ye = np.empty(NX)
-    _deriv(phase, t, y, psi, p, with_phi, flags, k1, buf, A, ye)
-    for i in range(n):
-        tmp[i] = y[i] + 0.5 * h * k1[i]
-    _deriv(phase, t + 0.5 * h, tmp, psi, p, with_phi, flags, k2, buf, A, ye)
-    for i in range(n):
-        tmp[i] = y[i] + 0.5 * h * k2[i]
-    _deriv(phase, t + 0.5 * h, tmp, psi, p, with_phi, flags, k3, buf, A, ye)
-    for i in range(n):
-        tmp[i] = y[i] + h * k3[i]
-    _deriv(phase, t + h, tmp, psi, p, with_phi, flags, k4, buf, A, ye)
-    for i in range(n):
-        out[i] = y[i] + h * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]) / 6.0
-
-
-@njit(cache=True)
 def _guard_slope(variant, y, t, psi, p):
     """dG/dtheta of the swing foot's height at zero tilt (-2 rho fixed hip, +2 rho fixed ankle)."""
     buf = np.empty(NX)
@@ -197,40 +177,9 @@ def _guards(phase, t, y, psi, p, flags, g):
         g[1] = p[P_K] * (ln2 - y[4]) + p[P_B] * (lnd2 - y[2])
 
 
-@njit(cache=True)
-def _locate(phase, t, y, h, psi, p, flags, k):
-    """Substep s in (0, h] at which guard ``k`` crosses zero (Illinois method)."""
-    ytmp = np.empty(y.size)
-    g = np.empty(2)
-    a, b = 0.0, h
-    _guards(phase, t, y, psi, p, flags, g)
-    ga = g[k]
-    _rk4(phase, t, y, b, psi, p, False, flags, ytmp)
-    _guards(phase, t + b, ytmp, psi, p, flags, g)
-    gb = g[k]
-    side = 0
-    for _ in range(60):
-        s = b - gb * (b - a) / (gb - ga) if gb != ga else 0.5 * (a + b)
-        if not (a < s < b):
-            s = 0.5 * (a + b)
-        _rk4(phase, t, y, s, psi, p, False, flags, ytmp)
-        _guards(phase, t + s, ytmp, psi, p, flags, g)
-        gs = g[k]
-        if gs == 0.0 or (b - a) < 1e-15 * max(1.0, h):
-            break
-        if (gs > 0.0) == (ga > 0.0):
-            a, ga = s, gs
-            if side == -1:
-                gb *= 0.5
-            side = -1
-        else:
-            b, gb = s, gs
-            if side == 1:
-                ga *= 0.5
-            side = 1
-        if abs(gs) < 1e-14 * (1.0 + abs(ga) + abs(gb)) and b - a < 1e-9 * h:
-            break
-    return b
+_rk4, _locate = make_steps(_deriv, _guards)
+"""One Runge-Kutta step and the event locator of the swaying theory
+(:func:`frontal.analysis._fixed_step.make_steps`)."""
 
 
 @njit(cache=True)
@@ -287,21 +236,21 @@ def half_stride_sway(z0, p, psi0, steps, with_phi, flags):
         status = st.FLIGHT
     while status == st.OK and t < half * (1.0 - 1e-14):
         hh = min(h, half - t)
-        _rk4(phase, t, y, hh, psi, p, with_phi, flags, ynew)
+        _rk4(phase, t, y, hh, psi, p, with_phi, flags, 0.0, ynew)
         _guards(phase, t + hh, ynew, psi, p, flags, g1)
         _guards(phase, t, y, psi, p, flags, g0)
         kfire = -1
         sfire = hh
         for k in range(2):
             if g0[k] >= 0.0 and g1[k] < 0.0:
-                s = _locate(phase, t, y, hh, psi, p, flags, k)
+                s = _locate(phase, t, y, hh, psi, p, flags, 0.0, k)
                 if kfire < 0 or s < sfire:
                     kfire, sfire = k, s
         if kfire < 0:
             t += hh
             y[:] = ynew
             continue
-        _rk4(phase, t, y, sfire, psi, p, with_phi, flags, ynew)
+        _rk4(phase, t, y, sfire, psi, p, with_phi, flags, 0.0, ynew)
         t += sfire
         y[:] = ynew
         if phase == SS:
@@ -435,45 +384,7 @@ def swaying_gait(params, omega, model="fixed_hip", terms=ALL_TERMS, guess=None,
         z1, _, s, _, _, _ = half_stride_sway(np.asarray(x, float), p, psi0, steps, False, flags)
         return z1, s
 
-    fz, s = P(z)
-    res = math.inf
-    J = None
-    for _ in range(30):
-        if s:
-            return z, s, math.inf
-        r = fz - z
-        res = float(np.max(np.abs(r)))
-        if res < tol:
-            return z, st.OK, res
-        if J is None:  # finite differences; between them Broyden updates (no maps)
-            J = np.empty((NR, NR))
-            for j in range(NR):
-                e = np.zeros(NR)
-                e[j] = 1e-7 * max(1.0, abs(z[j]))
-                fj, sj = P(z + e)
-                if sj:
-                    return z, st.NO_CONVERGENCE, res
-                J[:, j] = (fj - fz) / e[j]
-        try:
-            dz = -np.linalg.solve(J - np.eye(NR), r)
-        except np.linalg.LinAlgError:
-            return z, st.NO_CONVERGENCE, res
-        lam = 1.0
-        for _ in range(10):
-            zt = z + lam * dz
-            ft, s2 = P(zt)
-            if s2 == 0 and np.max(np.abs(ft - zt)) < res:
-                break
-            lam *= 0.5
-        rest = float(np.max(np.abs(ft - zt))) if s2 == 0 else math.inf
-        if s2 == 0 and lam == 1.0 and rest < 0.2 * res:
-            sz = zt - z
-            J = J + np.outer((ft - fz) - J @ sz, sz) / float(sz @ sz)
-        else:
-            J = None  # slow or damped: a fresh Jacobian at the next iterate
-        z, fz, s = zt, ft, s2
-    res = float(np.max(np.abs(fz - z))) if s == 0 else math.inf
-    return z, (st.OK if res < 1e3 * tol else st.NO_CONVERGENCE), res
+    return fixed_point(P, z, tol)
 
 
 def sway_multipliers(params, model="fixed_hip", omega: float = 20.0, terms=ALL_TERMS,

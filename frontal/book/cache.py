@@ -86,7 +86,8 @@ CORE_MODULES = ("dynamics/_jit", "dynamics/checks", "dynamics/params", "dynamics
                 "dynamics/engine", "dynamics/variational", "dynamics/validation", "analysis/orbits",
                 "analysis/search", "analysis/continuation", "analysis/margins",
                 "dynamics/status", "analysis/predict", "analysis/design", "dynamics/models/*",
-                "analysis/linear", "analysis/linear_sway", "analysis/_linear_eom")
+                "analysis/linear", "analysis/linear_sway", "analysis/_linear_eom",
+                "analysis/_fixed_step")
 """The numerical core: modules (``dynamics/models/*``: every
 file of ``frontal/dynamics/models``) whose
 source is hashed into every cache's fingerprint. Every module of the package that
