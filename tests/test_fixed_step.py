@@ -9,7 +9,7 @@ from frontal.dynamics._jit import njit
 
 
 @njit(cache=False)
-def _osc(phase, t, y, psi, p, with_phi, flags, a31, dy):
+def _osc(phase, t, y, psi, p, with_phi, flags, a31, dy, work):
     dy[0] = y[1]
     dy[1] = -p[0] * y[0]
 
@@ -20,7 +20,7 @@ def _osc_guards(phase, t, y, psi, p, flags, g):
     g[1] = 1.0
 
 
-_rk4, _locate = make_steps(_osc, _osc_guards)
+_rk4, _locate, _ = make_steps(_osc, _osc_guards, 1)
 
 
 def _run(n, w=2.0, T=1.0):

@@ -3,8 +3,9 @@
 locator of a guard's zero within a step, and the Newton-Broyden fixed-point solver of
 a cheap section map.
 
-``deriv(phase, t, y, psi, p, with_phi, flags, a31, dy)`` writes the rate of the
-reference state (and, with ``with_phi``, of the monodromy stored after it) into ``dy``;
+``deriv(phase, t, y, psi, p, with_phi, flags, a31, dy, work)`` writes the rate of the
+reference state (and, with ``with_phi``, of the monodromy stored after it) into ``dy``,
+with ``work`` (``nwork`` values, one array for the four stages of a step) as scratch;
 ``guards(phase, t, y, psi, p, flags, g)`` writes the phase's two guards into ``g``.
 Each theory builds its own compiled steps from its pair with :func:`make_steps`.
 """
@@ -18,15 +19,17 @@ from ..dynamics import status as st
 from ..dynamics._jit import njit
 
 
-def make_steps(deriv, guards):
-    """The compiled ``(rk4, locate)`` pair of a theory's ``deriv`` and ``guards``.
+def make_steps(deriv, guards, nwork):
+    """The compiled ``(rk4, locate, advance)`` of a theory's ``deriv`` and ``guards``.
 
     ``rk4(phase, t, y, h, psi, p, with_phi, flags, a31, out)`` is one classical
     Runge-Kutta step of length ``h`` from ``(t, y)`` into ``out``;
     ``locate(phase, t, y, h, psi, p, flags, a31, k)`` the substep s in (0, h] at which
-    guard ``k`` crosses zero (Illinois method on the substep of the reference alone).
-    Each theory builds its pair once, at import; they are cached on disk as any
-    compiled function (the cache key holds which ``deriv`` and ``guards`` they call).
+    guard ``k`` crosses zero (Illinois method on the substep of the reference alone);
+    ``advance(phase, t, y, h, psi, p, with_phi, flags, a31, ynew)`` a step of at most
+    ``h`` cut at the first guard that fires; ``nwork`` the size of ``deriv``'s scratch.
+    Each theory builds them once, at import; they are cached on disk as any compiled
+    function (the cache key holds which ``deriv`` and ``guards`` they call).
     """
 
     @njit(cache=True)
@@ -37,16 +40,17 @@ def make_steps(deriv, guards):
         k3 = np.empty(n)
         k4 = np.empty(n)
         tmp = np.empty(n)
-        deriv(phase, t, y, psi, p, with_phi, flags, a31, k1)
+        work = np.empty(nwork)
+        deriv(phase, t, y, psi, p, with_phi, flags, a31, k1, work)
         for i in range(n):
             tmp[i] = y[i] + 0.5 * h * k1[i]
-        deriv(phase, t + 0.5 * h, tmp, psi, p, with_phi, flags, a31, k2)
+        deriv(phase, t + 0.5 * h, tmp, psi, p, with_phi, flags, a31, k2, work)
         for i in range(n):
             tmp[i] = y[i] + 0.5 * h * k2[i]
-        deriv(phase, t + 0.5 * h, tmp, psi, p, with_phi, flags, a31, k3)
+        deriv(phase, t + 0.5 * h, tmp, psi, p, with_phi, flags, a31, k3, work)
         for i in range(n):
             tmp[i] = y[i] + h * k3[i]
-        deriv(phase, t + h, tmp, psi, p, with_phi, flags, a31, k4)
+        deriv(phase, t + h, tmp, psi, p, with_phi, flags, a31, k4, work)
         for i in range(n):
             out[i] = y[i] + h * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]) / 6.0
 
@@ -85,7 +89,27 @@ def make_steps(deriv, guards):
                 break
         return b
 
-    return rk4, locate
+    @njit(cache=True)
+    def advance(phase, t, y, h, psi, p, with_phi, flags, a31, ynew):
+        """A step of at most ``h`` from ``(t, y)`` into ``ynew``, cut at the first guard
+        to cross zero: returns ``(k, s)``, that guard (-1 if none) and the step taken."""
+        g0 = np.empty(2)
+        g1 = np.empty(2)
+        rk4(phase, t, y, h, psi, p, with_phi, flags, a31, ynew)
+        guards(phase, t + h, ynew, psi, p, flags, g1)
+        guards(phase, t, y, psi, p, flags, g0)
+        kfire = -1
+        sfire = h
+        for k in range(2):
+            if g0[k] >= 0.0 and g1[k] < 0.0:
+                s = locate(phase, t, y, h, psi, p, flags, a31, k)
+                if kfire < 0 or s < sfire:
+                    kfire, sfire = k, s
+        if kfire >= 0:
+            rk4(phase, t, y, sfire, psi, p, with_phi, flags, a31, ynew)
+        return kfire, sfire
+
+    return rk4, locate, advance
 
 
 def fixed_point(P, z, tol):

@@ -160,9 +160,9 @@ NO_BOUNCE_COUPLING = 8
 
 
 @njit(cache=True)
-def _deriv(phase, t, y, psi, p, with_phi, flags, a31, dy):
-    """Reference state and (optionally) the monodromy's rate of change."""
-    buf = np.empty(NX * NX)
+def _deriv(phase, t, y, psi, p, with_phi, flags, a31, dy, buf):
+    """Reference state and (optionally) the monodromy's rate of change (``buf``: scratch
+    of NX * NX values)."""
     variant = int(p[P_VARIANT])
     ln, lnd, ln2, lnd2 = _clocks(t, psi, p)
     l, ld, l2 = y[0], y[1], y[2]
@@ -210,8 +210,9 @@ def _guards(phase, t, y, psi, p, flags, g):
         g[1] = p[P_K] * (ln2 - y[2]) + p[P_B] * (lnd2 - y[1])
 
 
-_rk4, _locate = make_steps(_deriv, _guards)
-"""One Runge-Kutta step and the event locator of the upright theory
+_rk4, _locate, _advance = make_steps(_deriv, _guards, NX * NX)
+"""One Runge-Kutta step, the event locator and a step cut at the first event of the
+upright theory
 (:func:`frontal.analysis._fixed_step.make_steps`)."""
 
 
@@ -268,7 +269,6 @@ def half_stride(z0, p, psi0, steps, with_phi, flags=0, a31=0.0):
         y[NZ + i * NX + i] = 1.0
     ynew = np.empty(NY)
     g0 = np.empty(2)
-    g1 = np.empty(2)
     fm = np.empty(NX)
     fp = np.empty(NX)
     gx = np.empty(NX)
@@ -291,19 +291,8 @@ def half_stride(z0, p, psi0, steps, with_phi, flags=0, a31=0.0):
         status = st.FLIGHT
     while status == st.OK and t < half * (1.0 - 1e-14):
         hh = min(h, half - t)
-        _rk4(phase, t, y, hh, psi, p, with_phi, flags, a31, ynew)
-        _guards(phase, t + hh, ynew, psi, p, flags, g1)
-        _guards(phase, t, y, psi, p, flags, g0)
-        # first guard to fire within the step
-        kfire = -1
-        sfire = hh
-        for k in range(2):
-            if g0[k] >= 0.0 and g1[k] < 0.0:
-                s = _locate(phase, t, y, hh, psi, p, flags, a31, k)
-                if kfire < 0 or s < sfire:
-                    kfire, sfire = k, s
-        if kfire >= 0:
-            _rk4(phase, t, y, sfire, psi, p, with_phi, flags, a31, ynew)
+        # the step, cut at the first guard to fire within it
+        kfire, sfire = _advance(phase, t, y, hh, psi, p, with_phi, flags, a31, ynew)
         if phase == SS and with_phi:  # trapezoidal single-support mean of the tilt stiffness
             _full(SS, t, y, psi, p, W_A_SS, buf25)
             a0 = buf25[3 * NX + 1]

@@ -55,8 +55,6 @@ approach the nonlinear ones faster as the sway vanishes.
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from ..dynamics import status as st
@@ -101,12 +99,13 @@ def _tilted(which, variant, x, p, out):
 
 
 @njit(cache=True)
-def _deriv(phase, t, y, psi, p, with_phi, flags, a31, dy):
+def _deriv(phase, t, y, psi, p, with_phi, flags, a31, dy, work):
     """The swaying reference (tilt to first order) and the monodromy's rate of change
-    (``a31`` is not used: the signature of :mod:`frontal.analysis._fixed_step`)."""
-    buf = np.empty(NX * NX)
-    A = np.empty((NX, NX))
-    ye = np.empty(NX)
+    (``a31`` is not used: the signature of :mod:`frontal.analysis._fixed_step`; ``work``:
+    scratch of 2 NX * NX + NX values)."""
+    buf = work[:NX * NX]
+    A = work[NX * NX:2 * NX * NX].reshape((NX, NX))
+    ye = work[2 * NX * NX:2 * NX * NX + NX]
     variant = int(p[P_VARIANT])
     ln, lnd, ln2, lnd2 = _clocks(t, psi, p)
     l, th, ld, thd, l2 = y[0], y[1], y[2], y[3], y[4]
@@ -177,8 +176,9 @@ def _guards(phase, t, y, psi, p, flags, g):
         g[1] = p[P_K] * (ln2 - y[4]) + p[P_B] * (lnd2 - y[2])
 
 
-_rk4, _locate = make_steps(_deriv, _guards)
-"""One Runge-Kutta step and the event locator of the swaying theory
+_rk4, _locate, _advance = make_steps(_deriv, _guards, 2 * NX * NX + NX)
+"""One Runge-Kutta step, the event locator and a step cut at the first event of the
+swaying theory
 (:func:`frontal.analysis._fixed_step.make_steps`)."""
 
 
@@ -214,7 +214,6 @@ def half_stride_sway(z0, p, psi0, steps, with_phi, flags):
         y[NR + i * NX + i] = 1.0
     ynew = np.empty(NY)
     g0 = np.empty(2)
-    g1 = np.empty(2)
     gx = np.empty(NX)
     Rx = np.empty(NX * NX)
     buf = np.empty(NX * NX)
@@ -236,21 +235,11 @@ def half_stride_sway(z0, p, psi0, steps, with_phi, flags):
         status = st.FLIGHT
     while status == st.OK and t < half * (1.0 - 1e-14):
         hh = min(h, half - t)
-        _rk4(phase, t, y, hh, psi, p, with_phi, flags, 0.0, ynew)
-        _guards(phase, t + hh, ynew, psi, p, flags, g1)
-        _guards(phase, t, y, psi, p, flags, g0)
-        kfire = -1
-        sfire = hh
-        for k in range(2):
-            if g0[k] >= 0.0 and g1[k] < 0.0:
-                s = _locate(phase, t, y, hh, psi, p, flags, 0.0, k)
-                if kfire < 0 or s < sfire:
-                    kfire, sfire = k, s
+        kfire, sfire = _advance(phase, t, y, hh, psi, p, with_phi, flags, 0.0, ynew)
         if kfire < 0:
             t += hh
             y[:] = ynew
             continue
-        _rk4(phase, t, y, sfire, psi, p, with_phi, flags, 0.0, ynew)
         t += sfire
         y[:] = ynew
         if phase == SS:

@@ -302,8 +302,8 @@ def friction_table(df: pd.DataFrame, mu=FRICTION_MU) -> pd.DataFrame:
     """Per (set, stance PD) of a :func:`friction_study` table with a cycle: the frequency
     (rad/s), the stance time (s), from how long before liftoff (ms) and until how long
     after touchdown (ms) the needed coefficient exceeds ``mu``, how long (ms) it exceeds
-    ``mu`` between those two stretches, its largest value there and its median over the stance (sets without a stable band are
-    left out)."""
+    ``mu`` between those two stretches, its largest value there and its median over the
+    stance (sets without a stable band are left out)."""
     from ..analysis.simulation import friction_summary
 
     rows = []
