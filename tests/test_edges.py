@@ -661,3 +661,29 @@ def test_the_lower_cycle_near_the_gap_loses_stability_as_its_liftoff_turns_tange
     slope, icpt = np.polyfit(x, mu, 1)
     resid = mu - (slope * x + icpt)
     assert slope > 0 and np.max(np.abs(resid)) < 0.05 * mu.max(), (slope, icpt, resid)
+
+
+SADDLE_NODE = BENCHMARK.replace(mass=60.0, stiffness=14000.0, hip_width=0.36, damping_ratio=0.2)
+"""Fixed-ankle robot whose lower stable band (about 13.26 to 14.16 rad/s) ends where the
+cycle meets another one and both vanish: a real multiplier rises steeply towards +1."""
+
+
+def test_a_band_ending_in_a_fold_far_from_the_window_is_named_a_fold():
+    r = min_stride_frequency(SADDLE_NODE, "fixed_ankle")
+    low = r.bands[-1]
+    assert low.lower.kind == "fold", low.lower
+    # the last orbits: a real multiplier still far from +1, but rising to it faster and
+    # faster, as it does when the frequency approaches a fold from the side with cycles
+    mu = [abs(m.real - 1) for m in low.low_orbit.multipliers
+          if abs(m.imag) < 1e-9 and m.real > 0]
+    assert min(mu) > 0.2  # outside the fold window: the old end was an unnamed failure
+    assert low.lower.omega < low.low_orbit.omega
+    # the same fold when the walk reaches it from a different start and step
+    near = min_stride_frequency(SADDLE_NODE, "fixed_ankle", omega_max=13.35,
+                                omega_min=13.0, step=0.02)
+    assert near.edge.kind == "fold"
+    assert abs(near.edge.omega - low.lower.omega) < 1e-3
+    # and no cycle a little below it, from the last orbit's state
+    below = periodic_orbit(SADDLE_NODE, "fixed_ankle", low.lower.omega - 0.005,
+                           guess=low.low_orbit.state)
+    assert not below.exists

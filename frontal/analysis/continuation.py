@@ -65,7 +65,9 @@ class ContinuationSettings:
     max_points : int
         Cap on orbit solves, so no search can run away.
     fold_window : float
-        |mu - 1| below which a failing step is retried by pseudo-arclength.
+        |mu - 1| below which a failing step is retried by pseudo-arclength (so is
+        one whose real multiplier moved towards +1 over the last step, as it
+        does near a fold).
     width : float
         The narrowest stable band or unstable gap the walk is built to find
         (rad/s): where the largest multiplier or an event margin approaches its

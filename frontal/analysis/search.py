@@ -359,6 +359,22 @@ def _spread(pts, om):
     return pts
 
 
+def _real_gap(r: OrbitResult) -> float:
+    """Distance from +1 of the orbit's real positive multiplier nearest to it (``inf``
+    when it has none)."""
+    real = [m.real for m in r.multipliers if abs(m.imag) < 1e-9 and m.real > 0]
+    return min((abs(x - 1) for x in real), default=math.inf)
+
+
+def _fold_candidate(prev: OrbitResult, last: OrbitResult, window: float) -> bool:
+    """Whether a failure past ``last`` may be a fold: a real multiplier within ``window``
+    of +1 at ``last``, or one that moved towards +1 from ``prev`` to ``last``. Near a fold
+    the multiplier approaches +1 like the square root of the frequency's distance from
+    it, so the last orbit a step floor short of the fold can still be far from 1."""
+    g1 = _real_gap(last)
+    return g1 <= window or (math.isfinite(g1) and g1 < _real_gap(prev))
+
+
 class _Branch:
     """The stride-frequency continuation of one cycle (see :func:`min_stride_frequency`)."""
 
@@ -723,13 +739,12 @@ class _Branch:
                     precision=hi - lo)
 
     def fold(self, seq, om_fail):
-        """Pseudo-arclength from the last two orbits when a real multiplier is near +1."""
+        """Pseudo-arclength from the last two orbits when a real multiplier is near +1
+        (:func:`_fold_candidate`); a fold is named only where the continuation turns."""
         if not self.engine or len(seq) < 2:
             return None
         last = seq[-1]
-        mu = last.multipliers
-        real = [m.real for m in mu if abs(m.imag) < 1e-9 and m.real > 0]
-        if not real or min(abs(x - 1) for x in real) > self.s.fold_window:
+        if not _fold_candidate(seq[-2], last, self.s.fold_window):
             return None
         from .orbits import MapContext, jacobian_variational
 
