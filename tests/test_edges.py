@@ -677,7 +677,9 @@ def test_a_band_ending_in_a_fold_far_from_the_window_is_named_a_fold():
     mu = [abs(m.real - 1) for m in low.low_orbit.multipliers
           if abs(m.imag) < 1e-9 and m.real > 0]
     assert min(mu) > 0.2  # outside the fold window: the old end was an unnamed failure
-    assert low.lower.omega < low.low_orbit.omega
+    lo, hi = low.lower.bracket
+    assert lo <= low.lower.omega <= hi < low.low_orbit.omega
+    assert r.bracket[0] <= r.omega <= r.bracket[1]
     # the same fold when the walk reaches it from a different start and step
     near = min_stride_frequency(SADDLE_NODE, "fixed_ankle", omega_max=13.35,
                                 omega_min=13.0, step=0.02)

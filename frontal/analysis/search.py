@@ -783,10 +783,13 @@ class _Branch:
         if not res.folds:
             return None
         f = res.folds[0]
-        return Edge("fold", f["lam"], tuple(sorted(f["bracket"])),
+        # the turning point is itself a solved orbit, beyond both points with opposite
+        # tangents (an extremum of omega along the curve): it bounds the bracket
+        lo, hi = min(f["lam"], *f["bracket"]), max(f["lam"], *f["bracket"])
+        return Edge("fold", f["lam"], (lo, hi),
                     evidence={"mu_last": _dominant(last), "points": len(res.points),
                               "turn": f["lam"]},
-                    precision=abs(f["bracket"][1] - f["bracket"][0]))
+                    precision=hi - lo)
 
     # ------------------------------------------------------------ stability edges
     def _solve_between(self, om, a, b):
