@@ -419,3 +419,22 @@ def test_every_disagreeing_claim_has_a_written_sentence():
         assert cid in w.index, f"{cid}: no why sentence"
         assert w.evidence[cid], f"{cid}: the generated account stands in for a written sentence"
         assert w.checks[cid] and "fails" not in w.checks[cid], f"{cid}: {w.checks[cid]}"
+
+
+def test_c18_evidence_text_says_which_models_the_pds_move():
+    """The generated C18 text follows the computed changes: a model whose median change
+    reaches W.PD_MOVES_PCT is named as moved, and "no model" only when none does."""
+    kinds = {s: ("flip",) * 3 for s in ("a", "b", "c")}
+    passive = _compare({"a": (15.0, 14.5, 14.5), "b": (12.0, 10.0, 11.5), "c": (17.0, 19.0, 16.0)},
+                       kinds)
+    # the extended model falls by about 20 %, the simple models by about 1 %
+    strong = _compare({"a": (14.85, 14.35, 11.6), "b": (11.9, 9.9, 9.2), "c": (16.8, 18.8, 12.8)},
+                      kinds)
+    text = W.why_extended_active(passive, strong)
+    assert "move the extended model by 5 % or more" in text
+    assert "fixed hip and the fixed ankle by less" in text and "no model" not in text
+    # every model within 1 %: the PDs move none of them
+    weak = _compare({"a": (14.9, 14.4, 14.4), "b": (11.9, 9.9, 11.4), "c": (16.9, 18.9, 15.9)},
+                    kinds)
+    text = W.why_extended_active(passive, weak)
+    assert "move no model by 5 % or more" in text and "move the" not in text

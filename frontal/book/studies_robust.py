@@ -82,6 +82,16 @@ THRESHOLD_CLAIMS = ("C7", "C8")
 TESTED = INVERSE_CLAIMS + SWEEP_CLAIMS + ROBOT_CLAIMS + COMPARE_CLAIMS
 NOT_TESTED = tuple(c for c in C.CLAIM_IDS if c not in TESTED)
 
+LEDGER_COMPUTATION = ("C4", "C5", "C6") + ROBOT_CLAIMS + COMPARE_CLAIMS
+"""Tested claims whose variants redo the ledger's own computation (C6: the reduced design
+of the hip-width sweep is its whole fixed-ankle part, all that C6 reads); the others
+(:data:`REDUCED_CLAIMS`) redo a part of it."""
+
+REDUCED_CLAIMS = tuple(c for c in TESTED if c not in LEDGER_COMPUTATION)
+"""Tested claims whose variants redo a reduced computation (:data:`BASIS`): C3 one
+stiffness doubling per simple model, the other sweep claims a reduced design of their
+sweep (:data:`SWEEP_DESIGN`)."""
+
 SWEEP_GROUPS = {"mass": "C1", "inertia": "C2", "width": "C6", "threshold_models": "C7",
                 "threshold": "C8", "leg": "C9"}
 """The committed sweep (:func:`sweep_frame`) each sweep claim's numbers come from."""
@@ -680,7 +690,7 @@ def robustness_table(quick=False) -> pd.DataFrame:
 
 
 __all__ = ["VARIANTS", "INVERSE_CLAIMS", "ROBOT_CLAIMS", "COMPARE_CLAIMS", "SWEEP_CLAIMS",
-           "NOT_TESTED", "SWEEP_DESIGN", "sweep_frame", "sweep_verdicts", "design_check",
+           "THRESHOLD_CLAIMS", "NOT_TESTED", "LEDGER_COMPUTATION", "REDUCED_CLAIMS", "SWEEP_DESIGN", "sweep_frame", "sweep_verdicts", "design_check",
            "threshold_fit_row",
            "robustness_study", "verdict_table", "robustness_table", "baseline_tables",
            "inverse_verdicts", "robot_verdicts", "compare_verdicts", "robot_frame", "items"]

@@ -1148,7 +1148,9 @@ def why_gains(gains: pd.DataFrame) -> str:
 
 def why_extended_active(passive: pd.DataFrame, active: pd.DataFrame,
                         tolerance: pd.DataFrame | None = None) -> str:
-    """Why C18 fails: the stance PDs barely move any model. ``tolerance``: the
+    """Why C18 fails: how far the stance PDs move each model, and the extended model's gap to
+    the fixed hip passive and controlled. A model whose median change over the sets is
+    smaller than :data:`PD_MOVES_PCT` counts as barely moved. ``tolerance``: the
     :func:`frontal.book.studies_compare.c18_by_tolerance` summary, for a clause on how
     C18's number and verdict depend on the integrator tolerance."""
     pa = passive.pivot_table(index="set", columns="model", values="omega_min")
@@ -1158,16 +1160,37 @@ def why_extended_active(passive: pd.DataFrame, active: pd.DataFrame,
     p_rel = 100 * (pa.extended / pa.fixed_hip - 1)
     a_rel = 100 * (ac.extended / ac.fixed_hip - 1)
     ch = 100 * (ac / pa - 1)
-    med = {m: float(ch[m].median()) for m in ("fixed_hip", "fixed_ankle", "extended")}
+    models = ("fixed_hip", "fixed_ankle", "extended")
+    med = {m: float(ch[m].median()) for m in models}
     flips = np.sign(p_rel.median()) != np.sign(a_rel.median())
+    name = {"fixed_hip": "fixed hip", "fixed_ankle": "fixed ankle", "extended": "extended model"}
+    moved = [m for m in models if abs(med[m]) >= PD_MOVES_PCT]
+    still = [m for m in models if m not in moved]
+    short = a_rel.median() > -15
+    if not moved:
+        why = (f"the PDs move no model by {PD_MOVES_PCT:g} % or more (C16, C17), too little to "
+               f"open a gap")
+    else:
+        why = ("the PDs move the " + " and the ".join(name[m] for m in moved)
+               + f" by {PD_MOVES_PCT:g} % or more"
+               + ((" and the " + " and the ".join(name[m] for m in still) + " by less")
+                  if still else "")
+               + (", yet the median controlled gap stays short of the paper's 15 %" if short
+                  else ", and the median controlled gap reaches the paper's 15 %"))
     return (f"The paper's 15 % advantage of the controlled extended model over the controlled fixed "
             f"hip would need the stance PDs to lower the extended model by about 15 % more than the "
-            f"fixed hip. Here they change the fixed hip by {med['fixed_hip']:+.1f} %, the fixed ankle "
-            f"by {med['fixed_ankle']:+.1f} % and the extended model by {med['extended']:+.1f} % "
-            f"(medians over the sets), so the extended model's gap to the fixed hip goes from "
-            f"{p_rel.median():+.1f} % passive to {a_rel.median():+.1f} % controlled"
-            + (" (the ordering flips)" if flips else "") + ": the PDs are too weak to move "
-            "any model much (C16, C17)." + _c18_tolerance_clause(tolerance))
+            f"fixed hip, from equal passive values. Here they change the fixed hip by "
+            f"{med['fixed_hip']:+.1f} %, the fixed ankle by {med['fixed_ankle']:+.1f} % and the "
+            f"extended model by {med['extended']:+.1f} % (medians over the sets), so the extended "
+            f"model's gap to the fixed hip goes from {p_rel.median():+.1f} % passive to "
+            f"{a_rel.median():+.1f} % controlled"
+            + (" (the ordering flips)" if flips else "") + f": {why}."
+            + _c18_tolerance_clause(tolerance))
+
+
+PD_MOVES_PCT = 5.0
+"""Median change of ω_s,min over the sets (%) from which C18's why text says the stance PDs
+move a model; below it, they barely move it."""
 
 
 def _c18_tolerance_clause(tol: pd.DataFrame | None) -> str:
