@@ -205,11 +205,6 @@ async () => {
 }
 """
 
-TABLES_IN_REWRITE = {"book/15_disagreements.html"}
-"""Pages whose tables are not yet held to the two table checks (no sideways scrolling at
-1400 px, every dash explained): the disagreements chapter is being rewritten, its evidence
-tables going into dropdowns; it joins the checks when that lands."""
-
 NAN_INF = r"(?<![\w.-])[-−+]?(nan|NaN|NAN|inf|Inf|INF|infinity)(?![\w])"
 RAW = ("{glue", ":::", "\\[", "\\(", "$$", "\\begin{", "{ref}`", "{doc}`")
 
@@ -228,7 +223,7 @@ def _problems(result: dict, page: str, width: str) -> list[str]:
             bad.append(f"raw markup {raw!r}: …{text[max(0, i - 40):i + 60]}…")
     bad += [f"formula {m}" for m in result["math"]]
     bad += [f"overflow {o}" for o in result["overflow"]]
-    if width == "desktop" and page not in TABLES_IN_REWRITE:
+    if width == "desktop":
         bad += [f"table needs sideways scrolling: {t}" for t in result.get("scrolled", [])]
     sw, w = result["pageWidth"]
     if sw > w + 1:
@@ -412,8 +407,6 @@ def _unexplained_dashes(page_html: str) -> list:
 def test_every_dash_in_a_table_says_what_it_means(book_html):
     bad = []
     for page in _pages():
-        if page in TABLES_IN_REWRITE:
-            continue
         f = book_html / page
         if f.exists():
             bad += [f"{page}: {t}" for t in _unexplained_dashes(f.read_text(errors="replace"))]

@@ -173,10 +173,8 @@ def _inside_legends(src: str) -> list:
             out.append(m.start())
     return out
 
-FIGURE_CHAPTERS = sorted(p.name for p in (ROOT / "book").glob("*.ipynb")
-                         if p.name != "15_disagreements.ipynb")
-"""The chapters whose figures this test reads (the disagreements chapter's are in rewrite
-and are added here when it lands)."""
+FIGURE_CHAPTERS = sorted(p.name for p in (ROOT / "book").glob("*.ipynb"))
+"""The chapters whose figures this test reads: every one."""
 
 
 def test_legends_sit_outside_the_axes():
