@@ -70,3 +70,21 @@ def test_the_integrator_is_named_one_way():
             seen += 1
             assert "8(5,3)" in m.group(0), f"{name}: {m.group(0)!r}"
     assert seen >= 2
+
+
+def test_the_ledger_quotes_the_bisected_threshold_width():
+    """C4 and C5's "threshold" in the ledger is the fixed-hip threshold width found by
+    bisection (the value chapter 15 quotes), not the narrowest stable width of the
+    hip-width grid, a different quantity that chapter 5 names as such."""
+    led = pd.read_csv(ROOT / "data" / "claims.csv").set_index("id")
+    thr = pd.read_csv(ROOT / "data" / "threshold_widths_models.csv")
+    fh = thr[thr.model == "fixed_hip"].set_index("omega_n").w_min
+    hw = pd.read_csv(ROOT / "data" / "hip_width_sweep.csv")
+    for cid, wn in (("C4", 11.0), ("C5", 14.0)):
+        found = re.findall(r"threshold (\d+\.\d+) m", str(led.loc[cid, "ours"]))
+        if not found:  # a stable cycle at both widths: the ledger quotes no threshold
+            continue
+        assert _matches(found[0], [fh.loc[wn]]), (cid, found, fh.loc[wn])
+        g = hw[(hw.model == "fixed_hip") & (hw.omega_n_target == wn) & hw.omega_min.notna()]
+        grid = float(g.hip_width.min())
+        assert not _matches(found[0], [grid]) or math.isclose(grid, fh.loc[wn], abs_tol=5e-4)
