@@ -159,7 +159,7 @@ def plot_map(df: pd.DataFrame, ax=None, vmax=1.5, predictors=True, params=None):
             ax.axhline(predict.min_hip_width(params), color="m", ls=":", lw=1.5,
                        label=r"paper: $w_{\min}=4\sqrt{l_{eq}}/\omega_n$ (eq. 3)")
     ax.set_xlabel(r"stride frequency $\omega_s$ (rad/s)")
-    ax.set_ylabel({"hip_width": "hip width w (m)",
+    ax.set_ylabel({"hip_width": r"hip width $w$ (m)",
                    "natural_frequency": r"natural frequency $\omega_n$ (rad/s)"}.get(name, name))
     ax.set_title(df.attrs.get("model", ""))
     plt.colorbar(pc, ax=ax, label=r"largest $|\mu|$ (blue: stable; black line: $|\mu|=1$)")

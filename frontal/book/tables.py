@@ -145,9 +145,18 @@ def math_text(text, html: bool = False) -> str:
                    for q in parts)
 
 
+_VARIABLE_RE = re.compile(r"(?<![\w$\\])([A-Za-z])(?= = )")
+"""A one-letter variable given a value in a label ("k = 10 kN/m, w = 0.36 m")."""
+
+
 def label(text) -> str:
-    """A figure or legend label as the book shows it: identifiers as words, symbols as math."""
-    return math_text(words(text))
+    """A figure or legend label as the book shows it: identifiers as words, symbols as math
+    (a one-letter variable given a value, as in "k = 10 kN/m", in italics)."""
+    if not isinstance(text, str):
+        return text
+    parts = re.split(r"(\$[^$]+\$)", words(text))  # math already written as math stays
+    return math_text("".join(q if q.startswith("$") and len(q) > 1 else
+                             _VARIABLE_RE.sub(r"$\1$", q) for q in parts))
 
 
 _CSS = [
