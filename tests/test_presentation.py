@@ -213,3 +213,12 @@ def test_a_legend_below_does_not_overlap_its_axes():
     low = axs[0].get_legend().get_window_extent(r)
     assert low.y0 >= axs[1].get_tightbbox(r).y1 - 1  # and not on the next panel either
     plt.close(fig)
+
+
+def test_a_label_sets_one_letter_variables_as_math():
+    assert tables.label("k = 10 kN/m, w = 0.36 m") == "$k$ = 10 kN/m, $w$ = 0.36 m"
+    assert tables.label("fixed_hip, m = 80 kg") == "fixed hip, $m$ = 80 kg"
+    # units, written math and longer names stay as they are
+    assert tables.label("$k$ = 3 m") == "$k$ = 3 m"
+    assert tables.label("ω_n = 11 rad/s") == r"$\omega_n$ = 11 rad/s"
+    assert tables.label("mass = 80 kg") == "mass = 80 kg"

@@ -193,3 +193,21 @@ def test_ledger_shows_the_recorded_column(tmp_path, table):
              if r["id"] == "C14" else r for r in rows]
     C.record_robust(stale, directory=tmp_path)
     assert C.ledger(directory=tmp_path).set_index("id").loc["C14", "robust"] == "not tested"
+
+
+def test_the_ledger_computation_claims_redo_what_the_ledger_reads(inputs):
+    """A claim counted among LEDGER_COMPUTATION redoes every row its ledger verdict reads
+    (C6 reads the fixed-ankle part of the hip-width sweep); the other sweep claims redo a
+    strict part of their sweep, and BASIS says which is which."""
+    for grp, cid in R.SWEEP_GROUPS.items():
+        whole = inputs["base"][grp]
+        part = set(R.sweep_frame(grp).name)
+        if cid in R.LEDGER_COMPUTATION:
+            reads = whole[whole.model == "fixed_ankle"] if cid == "C6" else whole
+            assert part == set(reads.name), cid
+        else:
+            assert part < set(whole.name), cid
+    assert set(R.LEDGER_COMPUTATION) | set(R.REDUCED_CLAIMS) == set(R.TESTED)
+    own = "the ledger's computation"
+    assert all(R.BASIS[c].startswith(own) for c in R.LEDGER_COMPUTATION)
+    assert not any(R.BASIS[c].startswith(own) for c in R.REDUCED_CLAIMS)
