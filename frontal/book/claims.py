@@ -761,8 +761,8 @@ def assess_width_sensitivity(sens, thresholds=None):
         ours = f"{pct(narrow)}, {pct(wide)}"
         if not np.isfinite(narrow):
             ours += " (no stable cycle at 0.34 m or 0.36 m"
-            if thresholds is not None:
-                ours += f": threshold {fmt(thresholds.get(wn, math.nan), 3)} m"
+            if thresholds is not None and np.isfinite(thresholds.get(wn, math.nan)):
+                ours += f": threshold {fmt(thresholds[wn], 3)} m"
             ours += ")"
         rows.append(row(cid, ours, f"narrow {fmt(narrow - paper[wn][0], 2)}, wide "
                          f"{fmt(wide - paper[wn][1], 2)} points", combine(vs),
