@@ -173,10 +173,8 @@ def _inside_legends(src: str) -> list:
             out.append(m.start())
     return out
 
-FIGURE_CHAPTERS = sorted(p.name for p in (ROOT / "book").glob("*.ipynb")
-                         if p.name != "15_disagreements.ipynb")
-"""The chapters whose figures this test reads (the disagreements chapter's are in rewrite
-and are added here when it lands)."""
+FIGURE_CHAPTERS = sorted(p.name for p in (ROOT / "book").glob("*.ipynb"))
+"""The chapters whose figures this test reads: every one."""
 
 
 def test_legends_sit_outside_the_axes():
@@ -215,3 +213,12 @@ def test_a_legend_below_does_not_overlap_its_axes():
     low = axs[0].get_legend().get_window_extent(r)
     assert low.y0 >= axs[1].get_tightbbox(r).y1 - 1  # and not on the next panel either
     plt.close(fig)
+
+
+def test_a_label_sets_one_letter_variables_as_math():
+    assert tables.label("k = 10 kN/m, w = 0.36 m") == "$k$ = 10 kN/m, $w$ = 0.36 m"
+    assert tables.label("fixed_hip, m = 80 kg") == "fixed hip, $m$ = 80 kg"
+    # units, written math and longer names stay as they are
+    assert tables.label("$k$ = 3 m") == "$k$ = 3 m"
+    assert tables.label("ω_n = 11 rad/s") == r"$\omega_n$ = 11 rad/s"
+    assert tables.label("mass = 80 kg") == "mass = 80 kg"
