@@ -88,3 +88,26 @@ def test_the_ledger_quotes_the_bisected_threshold_width():
         g = hw[(hw.model == "fixed_hip") & (hw.omega_n_target == wn) & hw.omega_min.notna()]
         grid = float(g.hip_width.min())
         assert not _matches(found[0], [grid]) or math.isclose(grid, fh.loc[wn], abs_tol=5e-4)
+
+
+def test_the_width_ledger_names_only_the_widths_without_a_cycle():
+    """C4/C5 name the widths of the narrow pair that lie below the threshold (and so have no
+    stable cycle), not both widths whatever the threshold."""
+    import math
+
+    import numpy as np
+    import pandas as pd
+
+    from frontal.book import claims as C
+
+    sens = pd.DataFrame([
+        {"model": "fixed_hip", "omega_n": wn, "w_from": w, "rise_pct": r}
+        for wn in (11.0, 14.0) for w, r in ((0.36, np.nan), (0.54, 0.2))])
+    rows = {r["id"]: r["ours"] for r in C.assess_width_sensitivity(
+        sens, thresholds={11.0: 0.424, 14.0: 0.343})}
+    assert "no stable cycle at 0.34 m and 0.36 m: threshold 0.424 m" in rows["C4"]
+    assert "no stable cycle at 0.34 m: threshold 0.343 m" in rows["C5"]
+    rows = {r["id"]: r["ours"] for r in C.assess_width_sensitivity(
+        sens, thresholds={11.0: math.nan, 14.0: 0.30})}
+    assert "no stable cycle at 0.34 m or 0.36 m)" in rows["C4"]  # no threshold: said as unknown
+    assert "threshold" not in rows["C5"]  # a threshold below the pair does not explain the gap

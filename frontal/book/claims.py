@@ -760,10 +760,13 @@ def assess_width_sensitivity(sens, thresholds=None):
         vs = [same_order(narrow, paper[wn][0]), same_order(wide, paper[wn][1])]
         ours = f"{pct(narrow)}, {pct(wide)}"
         if not np.isfinite(narrow):
-            ours += " (no stable cycle at 0.34 m or 0.36 m"
-            if thresholds is not None and np.isfinite(thresholds.get(wn, math.nan)):
-                ours += f": threshold {fmt(thresholds[wn], 3)} m"
-            ours += ")"
+            thr = thresholds.get(wn, math.nan) if thresholds is not None else math.nan
+            below = [w for w in (0.34, 0.36) if w < thr] if np.isfinite(thr) else []
+            if below:  # the widths of the pair below the threshold have no cycle
+                ours += (f" (no stable cycle at {' and '.join(f'{w:.2f} m' for w in below)}:"
+                         f" threshold {fmt(thr, 3)} m)")
+            else:
+                ours += " (no stable cycle at 0.34 m or 0.36 m)"
         rows.append(row(cid, ours, f"narrow {fmt(narrow - paper[wn][0], 2)}, wide "
                          f"{fmt(wide - paper[wn][1], 2)} points", combine(vs),
                          "each figure: reproduced within a factor 1.5 of the paper's, partly "
