@@ -838,6 +838,18 @@ def _fit_verdicts(f, slope, slope_tol, intercept, intercept_tol, r2):
     return combine(vs)
 
 
+def threshold_fit(thr: pd.DataFrame):
+    """C8's fit of a threshold table (columns ``omega_n``, ``w_min``, ``l_eq``,
+    ``w_min_eq3``): ``(t, f, err)``, the rows with a finite threshold (with
+    ``sqrt_leq_over_rho`` = √l_eq/ρ_min), the OLS :class:`~frontal.book.regression.Fit` of
+    √l_eq/ρ_min on ω_n over them, and eq. 3's error (% of the computed width) per row."""
+    from .regression import fit
+
+    t = thr.dropna(subset=["w_min"])
+    t = t.assign(sqrt_leq_over_rho=np.sqrt(t.l_eq.astype(float)) / (t.w_min / 2))
+    return t, fit(t.omega_n, t.sqrt_leq_over_rho), 100 * (t.w_min_eq3 - t.w_min) / t.w_min
+
+
 def assess_threshold_fit(f, max_eq3_error_pct):
     """C8 from the OLS of sqrt(l_eq)/rho_min on omega_n."""
     v = _fit_verdicts(f, 0.5, 0.05, 0.0, 0.25, 0.997)

@@ -478,12 +478,7 @@ def threshold_fit_row(thr: pd.DataFrame) -> dict:
     """C8's ledger row from a threshold table (columns ``omega_n``, ``w_min``, ``l_eq``,
     ``w_min_eq3``): the OLS of √l_eq/ρ_min on ω_n over the finite thresholds, as chapter 5
     fits it."""
-    from .regression import fit
-
-    t = thr.dropna(subset=["w_min"])
-    t = t.assign(sqrt_leq_over_rho=np.sqrt(t.l_eq.astype(float)) / (t.w_min / 2))
-    f = fit(t.omega_n, t.sqrt_leq_over_rho)
-    err = 100 * (t.w_min_eq3 - t.w_min) / t.w_min
+    _, f, err = C.threshold_fit(thr)
     return C.assess_threshold_fit(f, float(err.abs().max()))
 
 
